@@ -1,0 +1,66 @@
+"""The `motionopt` command: parses arguments, then calls library functions.
+
+Each area registers its subcommands from a light module (`<area>/commands.py`: argparse only, no
+heavy imports), so `motionopt --help` is instant. User errors (`UserError`) print one line and exit 2;
+solver failures (`SolverFailure`) exit 1; neither prints a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from . import __version__
+from .errors import SolverFailure, UserError
+
+# Modules that define `register(subparsers)`; each subcommand sets `func` via set_defaults.
+COMMAND_MODULES = (
+    "motionopt.model.commands",
+    "motionopt.study.commands",
+    "motionopt.export.commands",
+    "motionopt.dashboard.commands",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="motionopt",
+        description="Optimal whole-body motions for robots: solve studies, check, export, compare.",
+        epilog="Example: motionopt run studies/kick.yaml --out runs/kick",
+    )
+    parser.add_argument("--version", action="version", version=f"motionopt {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:  # area not written yet
+                continue
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        code = args.func(args)
+    except UserError as exc:
+        print(f"motionopt {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except SolverFailure as exc:
+        print(f"motionopt {args.command}: solver: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"motionopt {args.command}: interrupted", file=sys.stderr)
+        return 130
+    return int(code or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

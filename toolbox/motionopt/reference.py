@@ -1,0 +1,138 @@
+"""A motion sampled on a time grid: the one value post-processing, exports and dashboards consume.
+
+The optimizer stage turns its spline solution into a `Reference` at any rate; downstream stages
+receive this value (arrays and names), never the optimizer object. Saved as one `.npz` file so each
+stage can be rerun from disk alone.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import atomic_path
+
+_ARRAYS = ("t", "q", "qd", "qdd", "base_pose", "base_twist", "base_acc", "tau", "tau_friction",
+           "com", "zmp")
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Sampled motion. N samples, n actuated joints, SI units.
+
+    t: (N,) s. q, qd, qdd: (N, n) joint positions [rad or m], velocities, accelerations, in
+    `joint_names` order. base_pose: (N, 7) world position and quaternion (x, y, z, w) of the
+    floating base (Pinocchio convention; constant identity for a fixed base). base_twist, base_acc:
+    (N, 6) base spatial velocity / acceleration in the base frame (linear, angular).
+    tau: (N, n) feed-forward joint torque including friction (eq. 3-4); tau_friction: (N, n) its
+    friction part. wrenches: contact name -> (N, 6) wrench the ground applies to the robot, in the
+    contact frame (fx, fy, fz, mx, my, mz) [N, N m]. cop: contact name -> (N, 3) centre of pressure
+    in the world. com: (N, 3) centre of mass; zmp: (N, 3) zero-moment point on the ground, world.
+    meta: free-form JSON-able facts (study hash, friction on/off, c_r, criterion terms, ...).
+    """
+
+    robot: str
+    joint_names: tuple[str, ...]
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    base_pose: np.ndarray
+    base_twist: np.ndarray
+    base_acc: np.ndarray
+    tau: np.ndarray
+    tau_friction: np.ndarray
+    com: np.ndarray
+    zmp: np.ndarray
+    wrenches: dict[str, np.ndarray] = field(default_factory=dict)
+    cop: dict[str, np.ndarray] = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        n_t, n_j = len(self.t), len(self.joint_names)
+        for name, width in (("q", n_j), ("qd", n_j), ("qdd", n_j), ("tau", n_j),
+                            ("tau_friction", n_j), ("base_pose", 7), ("base_twist", 6),
+                            ("base_acc", 6), ("com", 3), ("zmp", 3)):
+            arr = getattr(self, name)
+            if arr.shape != (n_t, width):
+                raise ValueError(f"Reference.{name} has shape {arr.shape}, expected {(n_t, width)}")
+        for kind, width in (("wrenches", 6), ("cop", 3)):
+            for cname, arr in getattr(self, kind).items():
+                if arr.shape != (n_t, width):
+                    raise ValueError(f"Reference.{kind}[{cname}] has shape {arr.shape}, "
+                                     f"expected {(n_t, width)}")
+        if n_t > 1 and not np.all(np.diff(self.t) > 0):
+            raise ValueError("Reference.t must be strictly increasing")
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def power(self) -> np.ndarray:
+        """(N, n) mechanical power per joint u * qd [W]."""
+        return self.tau * self.qd
+
+    def configuration(self, model_q_index: np.ndarray, nq: int) -> np.ndarray:
+        """(N, nq) full Pinocchio configurations (base pose first when `nq` exceeds the joints)."""
+        out = np.zeros((len(self.t), nq))
+        if nq > len(self.joint_names):
+            out[:, :7] = self.base_pose
+        out[:, model_q_index] = self.q
+        return out
+
+    def with_meta(self, **extra) -> "Reference":
+        return replace(self, meta={**self.meta, **extra})
+
+    # ---- storage -------------------------------------------------------------------------
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write one .npz (atomically: a crash never leaves a half-written file)."""
+        path = Path(path)
+        payload = {name: np.asarray(getattr(self, name)) for name in _ARRAYS}
+        for cname, arr in self.wrenches.items():
+            payload[f"wrench::{cname}"] = arr
+        for cname, arr in self.cop.items():
+            payload[f"cop::{cname}"] = arr
+        header = {"robot": self.robot, "joint_names": list(self.joint_names), "meta": self.meta,
+                  "format": "motionopt.reference/1"}
+        payload["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **payload)
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Reference":
+        from .errors import UserError
+
+        path = Path(path)
+        try:
+            data = np.load(path, allow_pickle=False)
+            header = json.loads(bytes(data["header"]).decode())
+        except FileNotFoundError:
+            raise UserError("reference file not found", source=str(path)) from None
+        except (OSError, ValueError, KeyError) as exc:
+            raise UserError(f"not a motionopt reference file ({exc})", source=str(path)) from None
+        arrays = {name: np.array(data[name]) for name in _ARRAYS}
+        wrenches = {k.split("::", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("wrench::")}
+        cop = {k.split("::", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("cop::")}
+        return cls(robot=header["robot"], joint_names=tuple(header["joint_names"]),
+                   wrenches=wrenches, cop=cop, meta=header.get("meta", {}), **arrays)
+
+    def equals(self, other: "Reference", atol: float = 0.0) -> bool:
+        """Same names and arrays (to `atol`); used by round-trip tests."""
+        if (self.robot, self.joint_names) != (other.robot, other.joint_names):
+            return False
+        for f in fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if isinstance(a, np.ndarray):
+                if a.shape != b.shape or not np.allclose(a, b, atol=atol, rtol=0):
+                    return False
+            elif isinstance(a, dict) and f.name in ("wrenches", "cop"):
+                if a.keys() != b.keys() or any(not np.allclose(a[k], b[k], atol=atol, rtol=0) for k in a):
+                    return False
+        return True
