@@ -21,3 +21,18 @@ class UserError(Exception):
 
 class SolverFailure(Exception):
     """The optimizer ran but did not produce a converged motion (result still written)."""
+
+
+class FieldError(UserError):
+    """A UserError about one field of a study or robot file, located by its path.
+
+    `path` is a tuple of keys/indices from the file's root (e.g. ("constraints", 3, "frame")); the
+    study loader turns it into "file:line: constraints[3].frame: message".
+    """
+
+    def __init__(self, path: tuple, message: str):
+        from .yamlio import dotted_path
+
+        self.path = tuple(path)
+        self.message = message
+        super().__init__(message, field=dotted_path(self.path) or None)
