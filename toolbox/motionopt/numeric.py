@@ -1,0 +1,214 @@
+"""Pinocchio numerics of a motion, independent of the CasADi graph.
+
+The optimizer's symbolic dynamics are checked against these functions, and the dense verification,
+the post-processing and the test fixtures use them to turn joint trajectories into full physical
+references: floating base from a support contact held at rest, joint torques with friction,
+contact wrenches, centres of pressure, centre of mass and ZMP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .model.robot import Contact, RobotModel
+from .reference import Reference
+
+
+def friction_torque(qd: np.ndarray, u_v: np.ndarray, u_d: np.ndarray, c_r: float) -> np.ndarray:
+    """Regularised dry plus viscous joint friction (paper eq. 4), shape of qd."""
+    return 2.0 * u_d / np.pi * np.arctan(c_r * qd) + u_v * qd
+
+
+def _spatial_jacobian_base_block(robot: RobotModel, data, frame_id: int) -> np.ndarray:
+    import pinocchio as pin
+
+    J = pin.getFrameJacobian(robot.model, data, frame_id, pin.LOCAL)
+    return J
+
+
+def support_base_state(robot: RobotModel, frame_id: int, oMf, qj, vj, aj):
+    """Full (q, v, a) with the free-flyer base placed so that frame `frame_id` sits at `oMf` at rest.
+
+    Base pose: oMb = oMf * bMf(q)^-1. Base twist and acceleration solve J_f v = 0 and
+    J_f a + dJ_f v = 0 (local frame), whose base block is the invertible adjoint of bMf.
+    """
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData()
+    q = pin.neutral(model)
+    q[robot.q_index] = qj
+    pin.framesForwardKinematics(model, data, q)
+    bMf = data.oMf[frame_id]  # base at identity, so oMf here is bMf
+    oMb = oMf * bMf.inverse()
+    q[:7] = pin.SE3ToXYZQUAT(oMb)
+    v = np.zeros(model.nv)
+    v[robot.v_index] = vj
+    pin.computeJointJacobians(model, data, q)
+    pin.framesForwardKinematics(model, data, q)
+    J = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL)
+    Jb, Jj = J[:, :6], J[:, 6:]
+    v[:6] = -np.linalg.solve(Jb, Jj @ v[6:])
+    a = np.zeros(model.nv)
+    a[robot.v_index] = aj
+    pin.forwardKinematics(model, data, q, v, a)
+    drift = pin.getFrameAcceleration(model, data, frame_id, pin.LOCAL).vector
+    a[:6] = -np.linalg.solve(Jb, drift)
+    return q, v, a
+
+
+def contact_fext(robot: RobotModel, data, wrenches: dict[str, np.ndarray]):
+    """Pinocchio per-joint external forces from contact wrenches given in their contact frames."""
+    import pinocchio as pin
+
+    fext = pin.StdVec_Force()
+    for _ in range(robot.model.njoints):
+        fext.append(pin.Force.Zero())
+    for cname, w in wrenches.items():
+        frame = robot.model.frames[robot.contacts[cname].frame_id]
+        fext[frame.parentJoint] += frame.placement.act(pin.Force(np.asarray(w, dtype=float)))
+    return fext
+
+
+def support_wrench(robot: RobotModel, q, v, a, support: str, others: dict[str, np.ndarray]):
+    """Wrench of the support contact (its frame) that balances the base rows, and the joint torques.
+
+    Returns (wrench (6,), tau_joints (n,)) with tau = RNEA(q, v, a, others) - J_support^T wrench.
+    """
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData()
+    tau = pin.rnea(model, data, q, v, a, contact_fext(robot, data, others)) if others else \
+        pin.rnea(model, data, q, v, a)
+    tau = np.array(tau)
+    fid = robot.contacts[support].frame_id
+    pin.computeJointJacobians(model, data, q)
+    pin.framesForwardKinematics(model, data, q)
+    J = pin.getFrameJacobian(model, data, fid, pin.LOCAL)
+    if robot.floating_base:
+        w = np.linalg.solve(J[:, :6].T, tau[:6])
+        tau = tau - J.T @ w
+    else:
+        w = np.zeros(6)
+    return w, tau[robot.v_index]
+
+
+def center_of_pressure(contact: Contact, oMf, wrench: np.ndarray) -> np.ndarray:
+    """World centre of pressure of a contact wrench (ground on robot, contact frame); NaN if fz<=0."""
+    f, m = wrench[:3], wrench[3:]
+    if f[2] <= 1e-9:
+        return np.full(3, np.nan)
+    z = contact.sole.z_surf
+    local = np.array([-(m[1] + z * f[0]) / f[2], (m[0] - z * f[1]) / f[2], -z])
+    return oMf.act(local)
+
+
+def zero_moment_point(world_wrenches: list[tuple[np.ndarray, np.ndarray]], height: float) -> np.ndarray:
+    """ZMP on the plane z = height from contact wrenches given as (force, moment about origin), world."""
+    F = sum(w[0] for w in world_wrenches)
+    M = sum(w[1] for w in world_wrenches)
+    if F[2] <= 1e-9:
+        return np.full(3, np.nan)
+    return np.array([(height * F[0] - M[1]) / F[2], (M[0] + height * F[1]) / F[2], height])
+
+
+def reference_from_joint_motion(
+    robot: RobotModel,
+    t: np.ndarray,
+    qj: np.ndarray,
+    vj: np.ndarray,
+    aj: np.ndarray,
+    *,
+    support: str | None = None,
+    support_placement=None,
+    other_wrenches: dict[str, np.ndarray] | None = None,
+    friction: bool = True,
+    c_r: float = 100.0,
+    meta: dict | None = None,
+) -> Reference:
+    """Full physical reference of a joint motion, by Pinocchio numerics at every sample.
+
+    qj, vj, aj: (N, n) joint trajectories. support: the contact held at `support_placement`
+    (pinocchio.SE3, default: where it is at the first sample with the base at the origin) from
+    which the free-flyer base follows; other_wrenches: contact -> (N, 6) wrenches of further
+    contacts (closed chains), in their frames. Torques include friction when `friction`.
+    """
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData()
+    n_t = len(t)
+    other_wrenches = other_wrenches or {}
+    act = robot.actuators
+    if robot.floating_base:
+        if support is None:
+            raise ValueError("a floating-base motion needs a support contact")
+        fid = robot.contacts[support].frame_id
+        if support_placement is None:
+            q0 = robot.configuration(qj[0])
+            pin.framesForwardKinematics(model, data, q0)
+            support_placement = data.oMf[fid].copy()
+    out = {k: np.zeros((n_t, w)) for k, w in (("base_pose", 7), ("base_twist", 6), ("base_acc", 6),
+                                              ("tau", robot.n_joints), ("tau_friction", robot.n_joints),
+                                              ("com", 3), ("zmp", 3))}
+    wrench_out = {c: np.zeros((n_t, 6)) for c in ([support] if support else []) + list(other_wrenches)}
+    cop_out = {c: np.zeros((n_t, 3)) for c in wrench_out}
+    for k in range(n_t):
+        if robot.floating_base:
+            q, v, a = support_base_state(robot, fid, support_placement, qj[k], vj[k], aj[k])
+        else:
+            q = robot.configuration(qj[k])
+            v = np.zeros(model.nv); v[robot.v_index] = vj[k]
+            a = np.zeros(model.nv); a[robot.v_index] = aj[k]
+        others = {c: w[k] for c, w in other_wrenches.items()}
+        if support is not None and robot.floating_base:
+            w_s, tau = support_wrench(robot, q, v, a, support, others)
+            wrenches = {support: w_s, **others}
+        else:
+            tau = np.array(pin.rnea(model, data, q, v, a, contact_fext(robot, data, others))
+                           if others else pin.rnea(model, data, q, v, a))[robot.v_index]
+            wrenches = dict(others)
+        fric = friction_torque(vj[k], act.u_v, act.u_d, c_r) if friction else np.zeros(robot.n_joints)
+        pin.framesForwardKinematics(model, data, q)
+        world = []
+        heights = []
+        for cname, w in wrenches.items():
+            contact = robot.contacts[cname]
+            oMf = data.oMf[contact.frame_id]
+            wrench_out[cname][k] = w
+            cop_out[cname][k] = center_of_pressure(contact, oMf, w)
+            fw = oMf.act(pin.Force(w))
+            world.append((fw.linear, fw.angular))
+            heights.append(oMf.translation[2] - contact.sole.z_surf * oMf.rotation[2, 2])
+        out["base_pose"][k] = q[:7] if robot.floating_base else np.array([0, 0, 0, 0, 0, 0, 1.0])
+        out["base_twist"][k] = v[:6] if robot.floating_base else 0.0
+        out["base_acc"][k] = a[:6] if robot.floating_base else 0.0
+        out["tau"][k] = tau + fric
+        out["tau_friction"][k] = fric
+        out["com"][k] = pin.centerOfMass(model, data, q)
+        out["zmp"][k] = zero_moment_point(world, min(heights)) if world else np.full(3, np.nan)
+    return Reference(robot=robot.name, joint_names=robot.joint_names, t=np.asarray(t, float),
+                     q=np.asarray(qj, float), qd=np.asarray(vj, float), qdd=np.asarray(aj, float),
+                     wrenches=wrench_out, cop=cop_out,
+                     meta={"friction": friction, "c_r": c_r, **(meta or {})}, **out)
+
+
+def with_extra_masses(robot: RobotModel, masses: list[tuple[str, float, np.ndarray]]) -> RobotModel:
+    """A copy of `robot` with point masses (frame name, kg, offset in the frame) added to its bodies.
+
+    Used for carried objects (the lift's 8 kg): the original model is left untouched.
+    """
+    import pinocchio as pin
+
+    if not masses:
+        return robot
+    model = robot.model.copy()
+    for frame_name, mass, offset in masses:
+        fid = robot.frame_id(frame_name)
+        frame = model.frames[fid]
+        point = pin.Inertia(float(mass), frame.placement.act(np.asarray(offset, float)), np.zeros((3, 3)))
+        model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
+    return replace(robot, model=model)
