@@ -1,0 +1,381 @@
+"""Record a comparison of motions to rerun: a `.rrd` file, a served stream, or a running viewer.
+
+Entity paths are listed in `paths.py`, the layout in `blueprint.py`. Every time series is sent as
+columns (`send_columns`, one call per entity), static geometry and styles with `log(static=True)`.
+"""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import atomic_path
+from ..errors import UserError
+from . import paths
+from .blueprint import build_blueprint
+from .robot3d import frame_placements, load_visual, shape_poses
+from .series import (ENERGY_LABELS, ENERGY_TERMS, RATIO_KINDS, Case, CaseSeries, as_cases,
+                     case_color, compute_all, sole_corners_local)
+from .text import summary_markdown
+
+APPLICATION_ID = "motionopt_dashboard"
+GREY = (150, 150, 150)
+FORCE_LENGTH = 0.5  # [m] drawn length of a contact force equal to the robot's weight
+
+
+def _lighter(color, amount=0.5):
+    return tuple(int(round(c + (255 - c) * amount)) for c in color)
+
+
+def _tint(rgba01, color, amount=0.45):
+    """A visual's URDF colour mixed with the case colour, so each robot shows its case."""
+    rgb = np.asarray(rgba01[:3], float) * 255.0
+    mixed = (1 - amount) * rgb + amount * np.asarray(color, float)
+    return [int(round(c)) for c in mixed] + [int(round(255 * rgba01[3]))]
+
+
+class _Logger:
+    def __init__(self, rec, robot):
+        import rerun as rr
+
+        self.rr = rr
+        self.rec = rec
+        self.robot = robot
+
+    def scalars(self, path: str, t: np.ndarray, values: np.ndarray, *, color, name: str,
+                width: float = 2.0):
+        rr = self.rr
+        self.rec.log(path, rr.SeriesLines(colors=[color], names=[name], widths=[width]), static=True)
+        self.rec.send_columns(path, indexes=[rr.TimeColumn(paths.TIMELINE, duration=t)],
+                              columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
+
+    def points(self, path: str, t: np.ndarray, positions: np.ndarray, *, color, radius: float,
+               label: str | None = None):
+        """One point per sample; samples where the point is undefined (NaN) show nothing."""
+        rr = self.rr
+        ok = np.all(np.isfinite(positions), axis=1)
+        static = {"colors": [color], "radii": [radius]}
+        if label:
+            static.update(labels=[label], show_labels=False)
+        self.rec.log(path, rr.Points3D.from_fields(**static), static=True)
+        cols = rr.Points3D.columns(positions=positions[ok]).partition(ok.astype(int))
+        self.rec.send_columns(path, indexes=[rr.TimeColumn(paths.TIMELINE, duration=t)],
+                              columns=cols)
+
+    def poses(self, path: str, t: np.ndarray, pose7: np.ndarray):
+        rr = self.rr
+        self.rec.send_columns(path, indexes=[rr.TimeColumn(paths.TIMELINE, duration=t)],
+                              columns=rr.Transform3D.columns(translation=pose7[:, :3],
+                                                             quaternion=pose7[:, 3:]))
+
+
+def _homogeneous_to_pose7(M: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    return np.array([pin.SE3ToXYZQUAT(pin.SE3(m[:3, :3], m[:3, 3])) for m in M])
+
+
+def _log_robot(log: _Logger, case: Case, s: CaseSeries, color, visual, poses):
+    rr, rec = log.rr, log.rec
+    base = paths.world(s.slug)
+    for shape, pose in zip(visual.shapes, poses):
+        path = f"{base}/robot/{paths.part(shape.name)}"
+        rgba = _tint(shape.color, color)
+        if shape.kind == "mesh":
+            arch = rr.Mesh3D(vertex_positions=shape.vertices, triangle_indices=shape.triangles,
+                             vertex_normals=shape.normals, albedo_factor=rgba)
+        elif shape.kind == "box":
+            arch = rr.Boxes3D(half_sizes=[shape.half_sizes], colors=[rgba], fill_mode="solid")
+        elif shape.kind == "cylinder":
+            arch = rr.Cylinders3D(lengths=[shape.length], radii=[shape.radius], colors=[rgba],
+                                  fill_mode="solid")
+        elif shape.kind == "capsule":
+            arch = rr.Capsules3D(lengths=[shape.length], radii=[shape.radius], colors=[rgba],
+                                 translations=[[0.0, 0.0, -0.5 * shape.length]], fill_mode="solid")
+        else:  # sphere
+            arch = rr.Ellipsoids3D(half_sizes=[[shape.radius] * 3], colors=[rgba], fill_mode="solid")
+        rec.log(path, arch, static=True)
+        log.poses(path, s.t, pose)
+
+
+def _log_scene(log: _Logger, case: Case, s: CaseSeries, color, visual):
+    """3D: robot, soles, support polygon, ZMP, CoM, CoPs and contact forces of one case."""
+    rr, rec, robot = log.rr, log.rec, log.robot
+    ref = case.reference
+    t = s.t
+    base = paths.world(s.slug)
+    rec.log(base, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    if visual is not None:
+        _log_robot(log, case, s, color, visual, shape_poses(robot, visual, ref))
+    names = list(robot.contacts)
+    for cname, M in zip(names, frame_placements(robot, ref, [robot.contacts[c].frame_id
+                                                             for c in names])):
+        path = f"{base}/soles/{paths.part(cname)}"
+        rect = sole_corners_local(robot.contacts[cname])
+        rec.log(path, rr.LineStrips3D([np.vstack([rect, rect[:1]])], colors=[GREY], radii=[0.002]),
+                static=True)
+        log.poses(path, t, _homogeneous_to_pose7(M))
+    # Support polygon: one closed strip per sample, none while airborne.
+    strips = [np.vstack([p, p[:1]]) for p in s.support_polygon if len(p)]
+    lengths = np.array([1 if len(p) else 0 for p in s.support_polygon])
+    path = f"{base}/support_polygon"
+    rec.log(path, rr.LineStrips3D.from_fields(colors=[color], radii=[0.004]), static=True)
+    if strips:
+        rec.send_columns(path, indexes=[rr.TimeColumn(paths.TIMELINE, duration=t)],
+                         columns=rr.LineStrips3D.columns(strips=strips).partition(lengths))
+    ground = np.array([np.mean(p[:, 2]) if len(p) else np.nan for p in s.support_polygon])
+    ground = np.where(np.isfinite(ground), ground, np.nanmin(ground) if np.any(np.isfinite(ground))
+                      else 0.0)
+    log.points(f"{base}/zmp", t, s.zmp, color=(220, 20, 60), radius=0.012, label="ZMP")
+    log.points(f"{base}/com", t, s.com, color=(20, 20, 20), radius=0.015, label="CoM")
+    log.points(f"{base}/com_ground", t, np.column_stack([s.com[:, :2], ground]), color=(90, 90, 90),
+               radius=0.008, label="CoM on the ground")
+    weight = max(robot.total_mass * 9.81, 1e-9)
+    for cname, c in s.contacts.items():
+        log.points(f"{base}/cop/{paths.part(cname)}", t, c.cop, color=color, radius=0.01,
+                   label=f"CoP {cname}")
+        ok = np.all(np.isfinite(c.cop), axis=1) & (c.fz > 0)
+        path = f"{base}/force/{paths.part(cname)}"
+        rec.log(path, rr.Arrows3D.from_fields(colors=[_lighter(color, 0.2)], radii=[0.004]),
+                static=True)
+        if np.any(ok):
+            cols = rr.Arrows3D.columns(origins=c.cop[ok],
+                                       vectors=c.force_world[ok] * (FORCE_LENGTH / weight))
+            rec.send_columns(path, indexes=[rr.TimeColumn(paths.TIMELINE, duration=t)],
+                             columns=cols.partition(ok.astype(int)))
+
+
+def _log_series(log: _Logger, s: CaseSeries, color):
+    t = s.t
+    band = _lighter(color, 0.45)
+    for j, joint in enumerate(s.joint_names):
+        log.scalars(paths.q(s.slug, joint), t, s.q[:, j], color=color, name=s.label)
+        log.scalars(paths.tau(s.slug, joint), t, s.tau[:, j], color=color, name=s.label)
+        log.scalars(paths.tau_band(s.slug, joint, "low"), t, s.tau_low[:, j], color=band,
+                    name=f"{s.label}: torque-speed band", width=1.0)
+        log.scalars(paths.tau_band(s.slug, joint, "high"), t, s.tau_high[:, j], color=band,
+                    name=f"{s.label}: torque-speed band", width=1.0)
+        log.scalars(paths.power(s.slug, joint), t, s.power[:, j], color=color, name=s.label)
+    for term in ENERGY_TERMS:
+        log.scalars(paths.energy(s.slug, term), t, s.energy[term], color=color,
+                    name=f"{s.label}: {ENERGY_LABELS[term]}")
+    for cname, c in s.contacts.items():
+        log.scalars(paths.contact(s.slug, cname, "fz"), t, c.fz, color=color, name=s.label)
+        log.scalars(paths.contact(s.slug, cname, "ft"), t, c.ft, color=color, name=s.label)
+        log.scalars(paths.contact(s.slug, cname, "cone_margin"), t, c.margin, color=color,
+                    name=s.label)
+    if s.contacts:
+        log.scalars(paths.zmp_margin(s.slug), t, s.zmp_margin, color=color, name=s.label)
+    for kind in RATIO_KINDS:
+        log.scalars(paths.ratio(s.slug, kind), t, s.ratios[kind], color=color, name=s.label)
+
+
+def _log_limits(log: _Logger, series: list[CaseSeries], robot):
+    t0 = min(float(s.t[0]) for s in series)
+    t1 = max(float(s.t[-1]) for s in series)
+    ends = np.array([t0, t1])
+    for j, joint in enumerate(robot.joint_names):
+        for side, value in (("lower", robot.lower[j]), ("upper", robot.upper[j])):
+            if np.isfinite(value) and abs(value) < 1e10:
+                log.scalars(paths.q_limit(joint, side), ends, np.full(2, value), color=GREY,
+                            name=f"{side} limit", width=1.0)
+    log.scalars(paths.RATIO_ONE, ends, np.ones(2), color=GREY, name="limit (ratio 1)", width=1.0)
+
+
+def _scene_points(series: list[CaseSeries], robot) -> np.ndarray:
+    pts = [s.com for s in series] + [s.zmp for s in series]
+    for s in series:
+        pts += [c.corners.reshape(-1, 3) for c in s.contacts.values()]
+    return np.concatenate(pts) if pts else np.zeros((0, 3))
+
+
+class Comparison:
+    """Cases, their series and the blueprint, computed once for any sink."""
+
+    def __init__(self, cases, robot, summaries=None, *, with_robot: bool = True):
+        self.cases = as_cases(cases, summaries)
+        self.robot = robot
+        self.series = compute_all(self.cases, robot)
+        self.visual = load_visual(robot) if with_robot else None
+        self.blueprint = build_blueprint(self.series, robot, _scene_points(self.series, robot))
+
+    @property
+    def name(self) -> str:
+        return " vs ".join(c.label for c in self.cases)
+
+    def record(self, rec) -> None:
+        """Log the whole comparison into an open RecordingStream (its sink already set)."""
+        log = _Logger(rec, self.robot)
+        rr = log.rr
+        text = summary_markdown(self.series, self.robot, [c.source for c in self.cases],
+                                title="motionopt dashboard")
+        if self.visual is not None and self.visual.skipped:
+            text += ("\n\nVisuals not drawn (unsupported geometry): "
+                     + ", ".join(self.visual.skipped) + "\n")
+        rec.log(paths.STUDY, rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+        _log_limits(log, self.series, self.robot)
+        for i, (case, s) in enumerate(zip(self.cases, self.series)):
+            color = case_color(i)
+            _log_scene(log, case, s, color, self.visual)
+            _log_series(log, s, color)
+
+
+def _new_recording(name: str):
+    import rerun as rr
+
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()))
+    rec.send_recording_name(name)
+    return rec
+
+
+def write_dashboard(cases, robot, path, summaries=None, *, with_robot: bool = True) -> Path:
+    """Write the comparison of `cases` on `robot` to a rerun `.rrd` file, atomically.
+
+    cases: list of `Case`, of (label, Reference) pairs, or dict label -> Reference (see
+    `series.as_cases`); summaries: optional dict label -> figures (or list aligned with cases)
+    shown in the text panel. The file is recorded under a temporary name beside `path` and
+    renamed into place once complete. Returns `path`.
+    """
+    path = Path(path)
+    comp = Comparison(cases, robot, summaries, with_robot=with_robot)
+    with atomic_path(path) as tmp:
+        rec = _new_recording(comp.name)
+        rec.save(tmp, default_blueprint=comp.blueprint)
+        comp.record(rec)
+        rec.flush()
+        rec.disconnect()
+    return path
+
+
+# ---- live: serve or connect --------------------------------------------------------------------
+def parse_address(addr: str | None, default_host: str = "127.0.0.1", default_port: int = 9876):
+    """(host, port) from 'host', 'host:port', ':port', 'port' or '[v6]:port'."""
+    if not addr:
+        return default_host, default_port
+    addr = addr.strip()
+    if addr.startswith("["):
+        host, _, rest = addr[1:].partition("]")
+        port = rest.lstrip(":") or str(default_port)
+    elif addr.count(":") == 1:
+        host, port = addr.split(":")
+    elif addr.isdigit():
+        host, port = default_host, addr
+    else:
+        host, port = addr, str(default_port)
+    if not port.isdigit() or not 0 < int(port) < 65536:
+        raise UserError(f"bad address '{addr}': port must be a number in 1..65535")
+    return host or default_host, int(port)
+
+
+def grpc_url(addr: str | None) -> str:
+    """A rerun gRPC proxy URL from a URL, 'host:port' or a port (default 127.0.0.1:9876)."""
+    if addr and "://" in addr:
+        return addr
+    host, port = parse_address(addr)
+    host = f"[{host}]" if ":" in host else host
+    return f"rerun+http://{host}:{port}/proxy"
+
+
+def _wait_for_port(host: str, port: int, proc, timeout: float = 15.0) -> None:
+    connect_host = "127.0.0.1" if host in ("0.0.0.0", "") else ("::1" if host == "::" else host)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise UserError(f"the rerun server exited at start (code {proc.returncode}); "
+                            f"is {host}:{port} already in use?")
+        try:
+            with socket.create_connection((connect_host, port), timeout=0.5):
+                return
+        except OSError:
+            time.sleep(0.1)
+    raise UserError(f"the rerun server did not listen on {host}:{port} within {timeout:.0f} s")
+
+
+def serve_dashboard(cases, robot, bind: str | None = None, summaries=None, *,
+                    with_robot: bool = True, wait: bool = True):
+    """Serve the comparison over gRPC on `bind` (default 127.0.0.1:9876) until interrupted.
+
+    The SDK's own `serve_grpc` listens on every interface, so the server is the `rerun` CLI's
+    gRPC proxy started with an explicit `--bind`; this process sends the data to it and the
+    proxy keeps it for viewers that connect later. Returns (process, url) when `wait` is False.
+    """
+    host, port = parse_address(bind)
+    comp = Comparison(cases, robot, summaries, with_robot=with_robot)
+    cmd = [sys.executable, "-m", "rerun", "--serve-grpc", "--bind", host, "--port", str(port)]
+    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL)
+    try:
+        _wait_for_port(host, port, proc)
+        connect_host = "127.0.0.1" if host == "0.0.0.0" else ("::1" if host == "::" else host)
+        url = grpc_url(f"[{connect_host}]:{port}" if ":" in connect_host else f"{connect_host}:{port}")
+        rec = _new_recording(comp.name)
+        rec.connect_grpc(url, default_blueprint=comp.blueprint)
+        comp.record(rec)
+        rec.flush(timeout_sec=60.0)
+        rec.disconnect()
+        if not wait:
+            return proc, url
+        print(f"serving on {host}:{port}; view with: rerun {url}  (Ctrl-C to stop)", flush=True)
+        proc.wait()
+    except BaseException:
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        raise
+    return proc, url
+
+
+def connect_dashboard(cases, robot, addr: str | None = None, summaries=None, *,
+                      with_robot: bool = True, timeout: float = 30.0) -> str:
+    """Send the comparison to a running viewer or proxy (default rerun+http://127.0.0.1:9876/proxy)."""
+    url = grpc_url(addr)
+    comp = Comparison(cases, robot, summaries, with_robot=with_robot)
+    rec = _new_recording(comp.name)
+    rec.connect_grpc(url, default_blueprint=comp.blueprint)
+    comp.record(rec)
+    try:
+        rec.flush(timeout_sec=timeout)
+    except Exception as exc:  # rerun raises its own error types on a flush timeout
+        raise UserError(f"could not send to the viewer at {url} ({exc})") from None
+    finally:
+        rec.disconnect()
+    return url
+
+
+# ---- read back ---------------------------------------------------------------------------------
+def read_rrd(path: str | Path) -> dict[str, dict[str, tuple[np.ndarray, list]]]:
+    """Entity path -> component ('Scalars:scalars', ...) -> (times [s] or empty, values per row).
+
+    Reads the recording store of an `.rrd` with rerun's chunk reader (rerun.chunk.RrdReader);
+    rows are sorted by time, static rows have no time. Used by the tests and handy to check files.
+    """
+    from rerun.chunk import RrdReader
+
+    out: dict[str, dict[str, list]] = {}
+    for chunk in RrdReader(str(path)).stream():
+        batch = chunk.to_record_batch().to_pydict()
+        times = batch.get(paths.TIMELINE)
+        for name, values in batch.items():
+            if name in (paths.TIMELINE, "rerun.controls.RowId") or name.startswith("log_"):
+                continue
+            rows = out.setdefault(chunk.entity_path, {}).setdefault(name, [])
+            for i, v in enumerate(values):
+                if v is None:
+                    continue
+                tv = times[i].total_seconds() if times is not None else float("nan")
+                rows.append((tv, v))
+    result = {}
+    for entity, comps in out.items():
+        result[entity] = {}
+        for name, rows in comps.items():
+            rows.sort(key=lambda r: (np.isnan(r[0]), r[0]))
+            result[entity][name] = (np.array([r[0] for r in rows]), [r[1] for r in rows])
+    return result
