@@ -5,7 +5,7 @@
     /limits/ratio/one                        the line ratio = 1
     /cases/<case>/world                      3D scene of one case (z up, metres)
         robot/<visual>                       Transform3D over time + Mesh3D / primitive (static)
-        soles/<contact>                      Transform3D over time + sole rectangle (static)
+        soles/<contact>                      LineStrips3D over time: sole rectangle, world
         support_polygon                      LineStrips3D: hull of the loaded soles
         zmp, com, com_ground, cop/<contact>  Points3D over time
         force/<contact>                      Arrows3D: contact force at its CoP (0.5 m = weight)

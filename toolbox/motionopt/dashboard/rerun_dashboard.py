@@ -19,9 +19,9 @@ from ..atomic import atomic_path
 from ..errors import UserError
 from . import paths
 from .blueprint import build_blueprint
-from .robot3d import frame_placements, load_visual, shape_poses
+from .robot3d import load_visual, shape_poses
 from .series import (ENERGY_LABELS, ENERGY_TERMS, RATIO_KINDS, Case, CaseSeries, as_cases,
-                     case_color, compute_all, sole_corners_local)
+                     case_color, compute_all)
 from .text import summary_markdown
 
 APPLICATION_ID = "motionopt_dashboard"
@@ -75,12 +75,6 @@ class _Logger:
                                                              quaternion=pose7[:, 3:]))
 
 
-def _homogeneous_to_pose7(M: np.ndarray) -> np.ndarray:
-    import pinocchio as pin
-
-    return np.array([pin.SE3ToXYZQUAT(pin.SE3(m[:3, :3], m[:3, 3])) for m in M])
-
-
 def _log_robot(log: _Logger, case: Case, s: CaseSeries, color, visual, poses):
     rr, rec = log.rr, log.rec
     base = paths.world(s.slug)
@@ -113,14 +107,12 @@ def _log_scene(log: _Logger, case: Case, s: CaseSeries, color, visual):
     rec.log(base, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     if visual is not None:
         _log_robot(log, case, s, color, visual, shape_poses(robot, visual, ref))
-    names = list(robot.contacts)
-    for cname, M in zip(names, frame_placements(robot, ref, [robot.contacts[c].frame_id
-                                                             for c in names])):
+    for cname, corners in s.soles.items():
         path = f"{base}/soles/{paths.part(cname)}"
-        rect = sole_corners_local(robot.contacts[cname])
-        rec.log(path, rr.LineStrips3D([np.vstack([rect, rect[:1]])], colors=[GREY], radii=[0.002]),
-                static=True)
-        log.poses(path, t, _homogeneous_to_pose7(M))
+        closed = np.concatenate([corners, corners[:, :1]], axis=1)  # (N, 5, 3) world
+        rec.log(path, rr.LineStrips3D.from_fields(colors=[GREY], radii=[0.002]), static=True)
+        rec.send_columns(path, indexes=[rr.TimeColumn(paths.TIMELINE, duration=t)],
+                         columns=rr.LineStrips3D.columns(strips=list(closed)))
     # Support polygon: one closed strip per sample, none while airborne.
     strips = [np.vstack([p, p[:1]]) for p in s.support_polygon if len(p)]
     lengths = np.array([1 if len(p) else 0 for p in s.support_polygon])

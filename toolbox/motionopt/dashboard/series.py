@@ -85,6 +85,7 @@ class CaseSeries:
     qd_max: (n,). energy: term -> (N,) cumulative [J] (terms in ENERGY_TERMS). ratios: kind ->
     (N,) worst over joints; ratio_joint: kind -> (N,) index of that joint. support_polygon: N
     arrays (M_k, 3) of the polygon's vertices (counter-clockwise, world, M_k = 0 when airborne).
+    soles: every robot contact (loaded or not) -> (N, 4, 3) sole rectangle corners, world [m].
     """
 
     label: str
@@ -111,6 +112,7 @@ class CaseSeries:
     com: np.ndarray
     zmp: np.ndarray
     support_polygon: tuple[np.ndarray, ...]
+    soles: dict[str, np.ndarray]
     zmp_margin: np.ndarray
     figures: tuple[Figure, ...]
     meta: dict
@@ -266,21 +268,23 @@ def compute_series(ref: Reference, robot: RobotModel, label: str = "", *, slug: 
     for kind in RATIO_KINDS:
         ratios[kind], ratio_joint[kind] = _worst(joint_ratios[kind])
 
-    # Contacts: forces in the contact frame, world force, sole corners from forward kinematics.
-    names = list(ref.wrenches)
-    placements = frame_placements(robot, ref, [robot.contacts[c].frame_id for c in names])
+    # Soles of every contact of the robot by forward kinematics; forces of the loaded ones.
+    all_names = list(robot.contacts)
+    placements = frame_placements(robot, ref, [robot.contacts[c].frame_id for c in all_names])
+    frames = dict(zip(all_names, placements))
+    soles = {c: np.einsum("nij,kj->nki", M[:, :3, :3], sole_corners_local(robot.contacts[c]))
+             + M[:, None, :3, 3] for c, M in frames.items()}
     contacts = {}
-    for cname, M in zip(names, placements):
+    for cname, w in ref.wrenches.items():
         contact = robot.contacts[cname]
-        w = ref.wrenches[cname]
+        M = frames[cname]
         fz = w[:, 2]
         ft = np.hypot(w[:, 0], w[:, 1])
-        corners = np.einsum("nij,kj->nki", M[:, :3, :3], sole_corners_local(contact)) \
-            + M[:, None, :3, 3]
         cop = ref.cop.get(cname, np.full((len(t), 3), np.nan))
         contacts[cname] = ContactSeries(
             name=cname, mu=contact.mu, fz=fz, ft=ft, margin=contact.mu * fz - ft,
-            force_world=np.einsum("nij,nj->ni", M[:, :3, :3], w[:, :3]), cop=cop, corners=corners)
+            force_world=np.einsum("nij,nj->ni", M[:, :3, :3], w[:, :3]), cop=cop,
+            corners=soles[cname])
 
     polygons, zmp_margin = [], np.full(len(t), np.nan)
     for i in range(len(t)):
@@ -300,7 +304,7 @@ def compute_series(ref: Reference, robot: RobotModel, label: str = "", *, slug: 
         lower=robot.lower, upper=robot.upper, u_max=act.u_max, qd_max=act.qd_max,
         tau_low=tau_low, tau_high=tau_high, power=power, energy=energy, joint_ratios=joint_ratios,
         ratios=ratios, ratio_joint=ratio_joint, contacts=contacts, com=ref.com, zmp=ref.zmp,
-        support_polygon=tuple(polygons), zmp_margin=zmp_margin, figures=(), meta=dict(ref.meta),
+        support_polygon=tuple(polygons), soles=soles, zmp_margin=zmp_margin, figures=(), meta=dict(ref.meta),
         summary=dict(summary or {}))
     return _with_figures(series)
 
