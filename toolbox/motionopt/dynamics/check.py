@@ -13,7 +13,8 @@ TOLERANCE = 1e-8  # check-model fails above this; agreement is ~1e-13 in practic
 
 
 def relative_error(ours, ref) -> float:
-    ours, ref = np.asarray(ours, dtype=float), np.asarray(ref, dtype=float)
+    ref = np.asarray(ref, dtype=float)
+    ours = np.asarray(ours, dtype=float).reshape(ref.shape)
     return float(np.max(np.abs(ours - ref)) / max(1.0, float(np.max(np.abs(ref)))))
 
 

@@ -1,0 +1,24 @@
+"""Shared fixtures: the three packaged robots, loaded once per session (RobotModel is immutable)."""
+
+import pytest
+
+from motionopt.model import load_robot
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "codegen: compiles C with the system compiler (one test)")
+
+
+@pytest.fixture(scope="session")
+def talos():
+    return load_robot("talos")
+
+
+@pytest.fixture(scope="session")
+def mini_biped():
+    return load_robot("mini_biped")
+
+
+@pytest.fixture(scope="session")
+def rotor():
+    return load_robot("rotor")
