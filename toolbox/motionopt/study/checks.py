@@ -1,0 +1,105 @@
+"""Checks that need the robot: joint, frame, contact and posture names a study refers to.
+
+Run by `motionopt validate` and before `motionopt run` solves anything, so a misspelt frame is one
+located line at once instead of a failure in every point. Only names are checked here; the
+optimizer raises `FieldError` for anything it finds when building (see `Study.locate`).
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from ..errors import UserError
+from .diagnostics import StudyError, located_error, suggest
+from .loader import Study
+
+
+def _robot_checks(config, robot) -> list[tuple[tuple, str]]:
+    """(data path, message) for every unknown name in one point config."""
+    out = []
+    joints = list(robot.joint_names)
+    contacts = list(robot.contacts)
+    postures = list(robot.postures)
+    frames = [f.name for f in robot.model.frames]
+
+    def joint(path, name):
+        if name not in joints:
+            out.append((path, f"unknown joint '{name}' for robot '{robot.name}'" + suggest(name, joints, listing=False)))
+
+    def frame(path, name):
+        if not robot.model.existFrame(str(name)):
+            out.append((path, f"unknown frame '{name}' for robot '{robot.name}'" + suggest(name, frames, listing=False)))
+
+    m = config.motion
+    if robot.floating_base and not m.contacts:
+        out.append((("motion", "contacts"), f"robot '{robot.name}' has a floating base: expected at least "
+                    f"one contact fixed to the ground (one of: {', '.join(contacts) or 'none defined'})"))
+    for i, c in enumerate(m.contacts):
+        if c not in contacts:
+            extra = suggest(c, contacts) if contacts else " (this robot defines no contacts)"
+            out.append((("motion", "contacts", i), f"unknown contact '{c}' for robot '{robot.name}'{extra}"))
+    for key in ("initial_posture", "final_posture"):
+        value = getattr(m, key)
+        if isinstance(value, str):
+            if key == "final_posture" and value in ("initial", "free"):
+                continue
+            if value not in postures:
+                choices = postures + (["initial", "free"] if key == "final_posture" else [])
+                extra = suggest(value, choices) if choices else " (this robot defines no postures; use {joints: {...}})"
+                out.append((("motion", key), f"unknown posture '{value}' for robot '{robot.name}'{extra}"))
+        else:
+            for name in value.joints:
+                joint(("motion", key, "joints", name), name)
+            if value.base is not None and not robot.floating_base:
+                out.append((("motion", key, "base"), f"robot '{robot.name}' has a fixed base "
+                            "(expected no base pose)"))
+    for name in m.fixed_joints:
+        joint(("motion", "fixed_joints", name), name)
+    for i, mass in enumerate(m.extra_masses):
+        frame(("motion", "extra_masses", i, "frame"), mass.frame)
+    for i, term in enumerate(config.criteria):
+        if getattr(term, "frame", None) is not None:
+            frame(("criteria", i, "frame"), term.frame)
+    for i, term in enumerate(config.constraints):
+        if getattr(term, "frame", None) is not None:
+            frame(("constraints", i, "frame"), term.frame)
+        if term.type == "half_plane" and term.relative_to != "world":
+            frame(("constraints", i, "relative_to"), term.relative_to)
+        if term.type == "joint_limits":
+            for name in term.overrides:
+                joint(("constraints", i, "overrides", name), name)
+    return out
+
+
+def check_robot_names(study: Study, load: Callable | None = None) -> dict:
+    """Check every point against its robot; StudyError (first problem in file order) if any.
+
+    Returns {robot value: RobotModel} of the robots loaded, for callers that need them.
+    """
+    if load is None:
+        from ..model import load_robot as load
+    robots: dict = {}
+    problems: list[tuple] = []
+    seen = set()
+    for point in study.points:
+        key = point.config.robot
+        if key not in robots:
+            robots[key] = load(key)
+        for path, message in _robot_checks(point.config, robots[key]):
+            err = located_error(point.sources, path, message)
+            text = str(err)
+            if text in seen:
+                continue
+            seen.add(text)
+            if point.overrides and _from_sweep(point, path):
+                err = UserError(f"{text} (sweep point {point.index + 1}: {point.label})")
+            problems.append((point.sources.line(path), len(problems), err))
+    if problems:
+        problems.sort(key=lambda p: (p[0], p[1]))
+        raise StudyError([p[2] for p in problems])
+    return robots
+
+
+def _from_sweep(point, path) -> bool:
+    doc, src = point.sources.origin(tuple(path))
+    return bool(src) and src[0] == "sweep"

@@ -1,0 +1,217 @@
+"""`run_study`: solve the points of a study into its result store, in parallel, resumably.
+
+The driver holds the study directory's lock, skips finished points (the same point is never solved
+twice), submits at most `capacity` points at a time so each new point can warm start from the
+nearest point already converged, records every outcome (a point that raises, times out or kills its
+process is `failed`/`timeout` and the others go on), and rebuilds summary.csv / summary.parquet from
+the point folders.
+
+The runner is `motionopt.pipeline:run_point` by default: a plain function
+`run_point(config_dict, out_dir, warm_start) -> summary dict`, named by 'module:function' or passed
+as any picklable callable (tests and benchmarks pass their own).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from ..errors import UserError
+from .executor import SHUTDOWN, execute_point, kill_all, open_pool
+from .loader import Point, Study
+from .progress import Progress
+from .store import FAILED_STATUSES, STATUSES, StudyStore
+from .sweep import coordinates, nearest
+
+DEFAULT_RUNNER = "motionopt.pipeline:run_point"
+TABLE_PERIOD = 2.0  # s: the summary table is rewritten at most this often during a sweep
+
+
+@dataclass
+class RunReport:
+    """What a run did: per point of the selection, its summary (or why it has none)."""
+
+    study: str
+    out: Path
+    executor: str
+    selected: list[Point]
+    records: dict[str, dict] = field(default_factory=dict)
+    ran: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    busy: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+    def counts(self) -> dict[str, int]:
+        out = {s: 0 for s in STATUSES}
+        for p in self.selected:
+            status = self.records.get(p.hash, {}).get("status")
+            if status in out:
+                out[status] += 1
+        return out
+
+    @property
+    def failed(self) -> list[Point]:
+        return [p for p in self.selected if self.records.get(p.hash, {}).get("status") in FAILED_STATUSES]
+
+    @property
+    def exit_code(self) -> int:
+        return 1 if self.failed or self.busy else 0
+
+    def to_json(self) -> dict:
+        return {
+            "study": self.study, "out": str(self.out), "executor": self.executor,
+            "seconds": round(self.seconds, 3), "counts": self.counts(),
+            "ran": len(self.ran), "skipped": len(self.skipped), "busy": self.busy,
+            "points": [{"hash": p.hash, "index": p.index, "overrides": dict(p.overrides),
+                        "status": self.records.get(p.hash, {}).get("status"),
+                        "error": self.records.get(p.hash, {}).get("error")} for p in self.selected],
+        }
+
+
+def runner_spec(runner: str | Callable) -> tuple[str | bytes, str]:
+    """(what the point process loads, display name); UserError if the runner cannot be found."""
+    if isinstance(runner, str):
+        module_name, sep, attr = runner.partition(":")
+        if not sep or not module_name or not attr:
+            raise UserError(f"runner '{runner}' must be given as 'module:function'")
+        import importlib
+
+        try:
+            obj = importlib.import_module(module_name)
+            for part in attr.split("."):
+                obj = getattr(obj, part)
+        except ModuleNotFoundError as exc:
+            raise UserError(f"runner '{runner}' is not available: {exc}") from None
+        except AttributeError:
+            raise UserError(f"runner '{runner}' is not available: module '{module_name}' has no "
+                            f"attribute '{attr}'") from None
+        if not callable(obj):
+            raise UserError(f"runner '{runner}' is not callable")
+        return runner, runner
+    if not callable(runner):
+        raise TypeError(f"runner must be 'module:function' or a callable, got {runner!r}")
+    import cloudpickle
+
+    name = f"{getattr(runner, '__module__', '?')}:{getattr(runner, '__qualname__', repr(runner))}"
+    return cloudpickle.dumps(runner), name
+
+
+def make_task(study: Study, point: Point, out: Path, runner: str | bytes, runner_name: str, *,
+              warm_start: str | None, warm_start_hash: str | None, retry: bool) -> dict:
+    """Plain data handed to `execute_point` (crosses processes and Dask workers)."""
+    return {
+        "study": study.name, "study_dir": str(out), "hash": point.hash, "index": point.index,
+        "overrides": dict(point.overrides), "config": point.resolved(),
+        "time_limit": point.config.solver.time_limit, "runner": runner, "runner_name": runner_name,
+        "warm_start": warm_start, "warm_start_hash": warm_start_hash, "retry": retry,
+        "sys_path": [p for p in sys.path if p], "env": {},
+    }
+
+
+def choose_warm_start(point: Point, study: Study, records: dict, coords: list,
+                      out: Path) -> tuple[str | None, str | None]:
+    """(folder, hash) the point starts from: solver.warm_start 'nearest' | 'none' | a folder."""
+    mode = point.config.solver.warm_start
+    if mode == "none":
+        return None, None
+    if mode != "nearest":
+        return mode, None  # a folder, resolved to an absolute path by the loader
+    finished = [p.index for p in study.points if records.get(p.hash, {}).get("status") == "converged"]
+    if not finished or not point.overrides:
+        return None, None
+    best = nearest(point.index, finished, coords)
+    if best is None:
+        return None, None
+    source = study.points[best]
+    return str(out / source.hash), source.hash
+
+
+def run_study(study: Study, out: str | Path | None = None, *, runner: str | Callable = DEFAULT_RUNNER,
+              workers: int | None = None, scheduler: str | None = None, dask_local: int | None = None,
+              retry_failed: bool = False, only: str | None = None, progress: bool | Progress = True,
+              stream=None) -> RunReport:
+    """Solve the study's points (finished ones skipped) into `out` (default runs/<name>)."""
+    out = (Path(out) if out is not None else Path.cwd() / "runs" / study.name).resolve()
+    spec, runner_name = runner_spec(runner)
+    selected = [study.point(only)] if only else list(study.points)
+    store = StudyStore(out)
+    t0 = time.monotonic()
+    with store.driver_lock():
+        existing = {p.hash: store.read_summary(p.hash) for p in study.points}
+        records = {h: s for h, s in existing.items() if s is not None}
+        todo = [p for p in selected if p.hash not in records
+                or (retry_failed and records[p.hash].get("status") in FAILED_STATUSES)]
+        report = RunReport(study.name, out, "", selected, records=dict(records),
+                           skipped=[p.hash for p in selected if p not in todo])
+        store.write_index(study)
+        if isinstance(progress, Progress):
+            prog = progress
+        else:
+            prog = Progress(study.name, len(todo), len(report.skipped), stream=stream, enabled=bool(progress))
+        coords = coordinates([dict(p.overrides) for p in study.points])
+        if not todo:
+            store.write_tables()
+            report.executor = "none (nothing to run)"
+            report.seconds = time.monotonic() - t0
+            return report
+        SHUTDOWN.clear()
+        with open_pool(workers, scheduler, dask_local) as pool:
+            report.executor = pool.description
+            prog.start()
+            pending = list(todo)
+            in_flight: dict = {}
+            last_table = 0.0
+            try:
+                while pending or in_flight:
+                    while pending and len(in_flight) < pool.capacity:
+                        point = pending.pop(0)
+                        warm, warm_hash = choose_warm_start(point, study, report.records, coords, out)
+                        task = make_task(study, point, out, spec, runner_name, warm_start=warm,
+                                         warm_start_hash=warm_hash, retry=retry_failed)
+                        in_flight[pool.executor.submit(execute_point, task)] = point
+                        prog.started(point)
+                    done, _ = cf.wait(list(in_flight), timeout=1.0, return_when=cf.FIRST_COMPLETED)
+                    for fut in done:
+                        point = in_flight.pop(fut)
+                        record = _outcome(fut, point, store, study)
+                        status = record.get("status")
+                        if status == "busy":
+                            report.busy.append(point.hash)
+                        elif status in STATUSES:
+                            report.records[point.hash] = record
+                            if not record.get("skipped"):
+                                report.ran.append(point.hash)
+                        prog.finished(point, record)
+                    if done and time.monotonic() - last_table > TABLE_PERIOD:
+                        store.write_tables()
+                        last_table = time.monotonic()
+            except BaseException:
+                kill_all()
+                for fut in in_flight:
+                    fut.cancel()
+                raise
+            finally:
+                prog.close()
+        store.write_tables()
+    report.seconds = time.monotonic() - t0
+    return report
+
+
+def _outcome(fut, point: Point, store: StudyStore, study: Study) -> dict:
+    """The point's summary, or a failure record written by the driver when the executor failed."""
+    try:
+        return fut.result()
+    except cf.CancelledError:
+        return {"hash": point.hash, "status": "interrupted"}
+    except Exception as exc:  # the executor lost the task (e.g. Dask KilledWorker)
+        record = {"hash": point.hash, "status": "failed",
+                  "error": f"executor: {type(exc).__name__}: {exc}", "study": study.name,
+                  "index": point.index, "overrides": dict(point.overrides)}
+        if store.read_summary(point.hash) is None:
+            store.point_dir(point.hash).mkdir(parents=True, exist_ok=True)
+            store.write_summary(point.hash, record)
+        return record

@@ -1,0 +1,543 @@
+"""The study schema: immutable pydantic v2 models of one study file (after `extends` is merged).
+
+Every model forbids unknown keys and is frozen; sequences are tuples and mappings are `FrozenDict`,
+so a validated `StudyConfig` is a value that no stage can modify. Numbers are strict (YAML `"3"` is
+not a number, `true` is not 1), integers accept no `2.0`. Criteria and constraints are tagged by
+`type` and named by `name` (default: the type), so results and reports refer to the same names.
+
+Cross-field rules raise `field_error(subpath, message)`: a pydantic error that carries the path of
+the offending sub-field, so the loader can point at its line (see `diagnostics.py`).
+
+`StudyConfig.resolved_dict()` is the fully resolved plain data (defaults included, tuples as lists);
+`point_hash(resolved)` is its stable 12-hex identity, used to name result folders.
+"""
+
+import hashlib
+import json
+import math
+import re
+from typing import Annotated, Any, Literal, Optional, Union
+
+from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, AfterValidator,
+                      field_validator, model_validator)
+from pydantic_core import PydanticCustomError
+
+# ---- value types ----------------------------------------------------------------------------
+
+
+class FrozenDict(dict):
+    """A dict that refuses modification (pickles and copies as itself)."""
+
+    def _readonly(self, *args, **kwargs):
+        raise TypeError("study configuration mappings are read-only")
+
+    __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = _readonly
+    __ior__ = _readonly
+
+    def __reduce__(self):
+        return (FrozenDict, (dict(self),))
+
+    def __copy__(self):
+        return self
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def __hash__(self):
+        return hash(tuple(sorted(self.items(), key=lambda kv: str(kv[0]))))
+
+
+def _freeze(value: dict) -> FrozenDict:
+    return FrozenDict(value)
+
+
+def field_error(subpath: tuple, message: str) -> PydanticCustomError:
+    """A validation error about the sub-field `subpath` of the model being validated."""
+    return PydanticCustomError("motionopt", "{message}", {"message": message, "subpath": tuple(subpath)})
+
+
+Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Positive = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)]
+Fraction = Annotated[float, Field(strict=True, ge=0, le=1)]
+Int = Annotated[int, Field(strict=True)]
+Bool = Annotated[bool, Field(strict=True)]
+Name = Annotated[str, Field(strict=True, min_length=1)]
+Text = Annotated[str, Field(strict=True)]
+Vec3 = tuple[Number, Number, Number]
+
+
+def _nonzero(v: tuple) -> tuple:
+    if math.sqrt(sum(x * x for x in v)) < 1e-12:
+        raise field_error((), "must not be the zero vector (expected a direction [x, y, z])")
+    return v
+
+
+Direction = Annotated[Vec3, AfterValidator(_nonzero)]
+
+
+def Map(value_type):  # noqa: N802 - reads like a type
+    """A read-only mapping str -> value_type."""
+    return Annotated[dict[Annotated[str, Field(strict=True)], value_type], AfterValidator(_freeze)]
+
+
+def _choice(tags: dict, expected: str):
+    """Discriminator for a union of plain values: `tags` maps a predicate's tag to members."""
+
+    def pick(value):
+        for tag, test in tags.items():
+            if test(value):
+                return tag
+        return None
+
+    return Discriminator(pick, custom_error_type="motionopt", custom_error_message=expected,
+                         custom_error_context={"message": expected, "subpath": ()})
+
+
+def _is_str(v):
+    return isinstance(v, str)
+
+
+def _is_map(v):
+    return isinstance(v, dict)
+
+
+def _is_seq(v):
+    return isinstance(v, (list, tuple))
+
+
+def _is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+# ---- shared pieces --------------------------------------------------------------------------
+
+
+class Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class BasePose(Model):
+    """Base pose override of a posture (floating-base robots); null fields follow the support contact."""
+
+    position: Optional[Vec3] = None
+    orientation: Optional[Vec3] = None  # roll, pitch, yaw [rad]
+
+
+class PostureSpec(Model):
+    joints: Map(Number) = Field(default_factory=lambda: FrozenDict())
+    base: Optional[BasePose] = None
+
+
+PostureRef = Annotated[
+    Union[Annotated[Name, Tag("name")], Annotated[PostureSpec, Tag("spec")]],
+    _choice({"name": _is_str, "spec": _is_map},
+            "expected a posture name or a mapping {joints: {joint: value}}"),
+]
+
+FixedValue = Annotated[
+    Union[Annotated[Number, Tag("value")], Annotated[Literal["initial"], Tag("initial")]],
+    _choice({"value": _is_number, "initial": _is_str}, "expected a number or 'initial'"),
+]
+
+At = Annotated[
+    Union[Annotated[Fraction, Tag("one")],
+          Annotated[tuple[Fraction, ...], Field(min_length=1), Tag("list")]],
+    _choice({"one": _is_number, "list": _is_seq},
+            "expected a fraction of the duration in [0, 1] or a non-empty list of them"),
+]
+
+Scalar = Annotated[
+    Union[Annotated[Bool, Tag("bool")], Annotated[Int, Tag("int")],
+          Annotated[Number, Tag("float")], Annotated[Text, Tag("str")]],
+    _choice({"bool": lambda v: isinstance(v, bool), "int": lambda v: isinstance(v, int),
+             "float": lambda v: isinstance(v, float), "str": _is_str},
+            "expected a string, a number or true/false"),
+]
+
+
+class ExtraMass(Model):
+    frame: Name
+    mass: NonNegative
+    offset: Vec3 = (0.0, 0.0, 0.0)
+
+
+# ---- sections -------------------------------------------------------------------------------
+
+
+class Motion(Model):
+    duration: Positive
+    free_time: Bool = False
+    duration_bounds: Optional[tuple[Positive, Positive]] = None
+    contacts: tuple[Name, ...] = ()
+    initial_posture: PostureRef
+    final_posture: PostureRef = "free"
+    rest_start: Bool = True
+    rest_end: Bool = True
+    extra_masses: tuple[ExtraMass, ...] = ()
+    fixed_joints: Map(FixedValue) = Field(default_factory=lambda: FrozenDict())
+
+    @model_validator(mode="after")
+    def _check(self):
+        seen = set()
+        for i, c in enumerate(self.contacts):
+            if c in seen:
+                raise field_error(("contacts", i), f"contact '{c}' is named twice")
+            seen.add(c)
+        if self.duration_bounds is not None:
+            lo, hi = self.duration_bounds
+            if lo >= hi:
+                raise field_error(("duration_bounds",),
+                                  f"bounds not ordered: {lo:g} >= {hi:g} (expected [min, max] with min < max)")
+        if self.free_time:
+            if self.duration_bounds is None:
+                raise field_error(("duration_bounds",),
+                                  "required when free_time is true (expected [min, max] in s)")
+            lo, hi = self.duration_bounds
+            if not lo <= self.duration <= hi:
+                raise field_error(("duration",), f"initial guess {self.duration:g} s is outside "
+                                  f"duration_bounds [{lo:g}, {hi:g}] (expected a value within them)")
+        return self
+
+
+class Refinement(Model):
+    enabled: Bool = True
+    tolerance: Positive = 0.01
+    max_rounds: Annotated[Int, Field(ge=0)] = 3
+
+
+class Discretization(Model):
+    degree: Annotated[Int, Field(ge=1)] = 3
+    coefficients: Annotated[Int, Field(ge=2)] = 9
+    integration_points: Annotated[Int, Field(ge=2)] = 61
+    constraint_points: Annotated[Int, Field(ge=2)] = 13
+    dense_factor: Annotated[Int, Field(ge=1)] = 10
+    convex_hull_limits: Bool = True
+    refinement: Refinement = Refinement()
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.coefficients <= self.degree:
+            raise field_error(("coefficients",), f"{self.coefficients} coefficients cannot carry a "
+                              f"degree-{self.degree} B-spline (expected coefficients > degree)")
+        return self
+
+
+class Friction(Model):
+    enabled: Bool = True
+    c_r: Positive = 100.0
+    continuation: tuple[Positive, ...] = ()
+
+    @model_validator(mode="after")
+    def _check(self):
+        values = self.continuation
+        for i in range(1, len(values)):
+            if values[i] <= values[i - 1]:
+                raise field_error(("continuation", i), f"{values[i]:g} after {values[i - 1]:g} "
+                                  "(expected strictly increasing values)")
+        if values and values[-1] >= self.c_r:
+            raise field_error(("continuation", len(values) - 1), f"{values[-1]:g} is not below "
+                              f"c_r = {self.c_r:g} (expected values solved before c_r)")
+        return self
+
+
+# ---- criteria -------------------------------------------------------------------------------
+
+
+class Term(Model):
+    """Common fields of a named study term: `name` defaults to `type`."""
+
+    name: Optional[Name] = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_name(cls, data):
+        if isinstance(data, dict) and data.get("name") is None and isinstance(data.get("type"), str):
+            data = {**data, "name": data["type"]}  # a copy: the caller's dict is never written
+        return data
+
+
+class Criterion(Term):
+    weight: NonNegative = 1.0
+
+
+class EnergyCriterion(Criterion):
+    type: Literal["energy"]
+    power: Literal["signed", "positive"] = "signed"
+    positive_smoothing: Positive = 1.0
+
+
+class TimeCriterion(Criterion):
+    type: Literal["time"]
+
+
+class BodySpeedCriterion(Criterion):
+    type: Literal["body_speed"]
+    frame: Name
+    direction: Direction
+    at: Fraction = 0.5
+
+
+class RegularizationCriterion(Criterion):
+    type: Literal["regularization"]
+
+
+CriterionSpec = Annotated[
+    Union[EnergyCriterion, TimeCriterion, BodySpeedCriterion, RegularizationCriterion],
+    Field(discriminator="type"),
+]
+
+# ---- constraints ----------------------------------------------------------------------------
+
+
+class Constraint(Term):
+    enabled: Bool = True
+
+
+class JointLimitsConstraint(Constraint):
+    type: Literal["joint_limits"]
+    margin: NonNegative = 0.0
+    overrides: Map(tuple[Optional[Number], Optional[Number]]) = Field(default_factory=lambda: FrozenDict())
+
+    @model_validator(mode="after")
+    def _check(self):
+        for joint, (lo, hi) in self.overrides.items():
+            if lo is not None and hi is not None and lo >= hi:
+                raise field_error(("overrides", joint), f"limits not ordered: {lo:g} >= {hi:g} "
+                                  "(expected [lower, upper] with lower < upper, null to keep)")
+        return self
+
+
+class SpeedLimitsConstraint(Constraint):
+    type: Literal["speed_limits"]
+    scale: Positive = 1.0
+
+
+class VoltageLimitsConstraint(Constraint):
+    type: Literal["voltage_limits"]
+    scale: Positive = 1.0
+
+
+class ContactStabilityConstraint(Constraint):
+    type: Literal["contact_stability"]
+    contacts: Optional[tuple[Name, ...]] = None
+    fz_min: NonNegative = 1.0
+    mu: Optional[Positive] = None
+
+    @model_validator(mode="after")
+    def _check(self):
+        seen = set()
+        for i, c in enumerate(self.contacts or ()):
+            if c in seen:
+                raise field_error(("contacts", i), f"contact '{c}' is named twice")
+            seen.add(c)
+        return self
+
+
+class BodyPositionConstraint(Constraint):
+    type: Literal["body_position"]
+    frame: Name
+    at: At
+    position: Annotated[
+        Union[Annotated[Vec3, Tag("vector")], Annotated[Literal["initial", "final"], Tag("keyword")]],
+        _choice({"vector": _is_seq, "keyword": _is_str}, "expected [x, y, z], 'initial' or 'final'"),
+    ]
+    axes: Name = "xyz"
+
+    @field_validator("axes")
+    @classmethod
+    def _axes(cls, v):
+        if not set(v) <= set("xyz") or len(set(v)) != len(v):
+            raise field_error((), f"got '{v}' (expected a non-empty subset of 'xyz' such as 'xz')")
+        return v
+
+
+class HalfPlaneConstraint(Constraint):
+    type: Literal["half_plane"]
+    frame: Name
+    normal: Direction
+    point: Vec3
+    relative_to: Name = "world"
+
+
+class BodyVelocityConstraint(Constraint):
+    type: Literal["body_velocity"]
+    frame: Name
+    direction: Direction
+    at: Fraction = 0.5
+    min: Number
+
+
+class BodyOrientationConstraint(Constraint):
+    type: Literal["body_orientation"]
+    frame: Name
+    at: At
+    orientation: Annotated[
+        Union[Annotated[Literal["initial"], Tag("keyword")], Annotated[Vec3, Tag("rpy")]],
+        _choice({"keyword": _is_str, "rpy": _is_seq}, "expected 'initial' or [roll, pitch, yaw]"),
+    ] = "initial"
+
+
+class ComOverSupportConstraint(Constraint):
+    type: Literal["com_over_support"]
+
+
+ConstraintSpec = Annotated[
+    Union[JointLimitsConstraint, SpeedLimitsConstraint, VoltageLimitsConstraint,
+          ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
+          BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint],
+    Field(discriminator="type"),
+]
+
+CRITERION_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
+                   (EnergyCriterion, TimeCriterion, BodySpeedCriterion, RegularizationCriterion)}
+CONSTRAINT_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
+                    (JointLimitsConstraint, SpeedLimitsConstraint, VoltageLimitsConstraint,
+                     ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
+                     BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint)}
+
+# ---- solver, post-processing, outputs -------------------------------------------------------
+
+
+class Solver(Model):
+    hessian: Literal["exact", "gauss-newton", "limited-memory"] = "exact"
+    tol: Positive = 1.0e-6
+    max_iter: Annotated[Int, Field(ge=0)] = 500
+    linear_solver: Name = "mumps"
+    print_level: Annotated[Int, Field(ge=0, le=12)] = 0
+    compile: Bool = True
+    time_limit: Positive = 900.0
+    warm_start: Name = "nearest"  # 'nearest' | 'none' | path to a finished run folder
+    options: Map(Scalar) = Field(default_factory=lambda: FrozenDict())
+
+
+class Post(Model):
+    enabled: Bool = True
+    rate: Positive = 200.0
+    retime_factor: Optional[Positive] = None
+
+
+EXPORT_FORMATS = ("csv", "openhrp", "fmu2", "fmu3")
+
+
+class Exports(Model):
+    formats: tuple[Literal["csv", "openhrp", "fmu2", "fmu3"], ...] = ("csv",)
+
+    @model_validator(mode="after")
+    def _check(self):
+        seen = set()
+        for i, f in enumerate(self.formats):
+            if f in seen:
+                raise field_error(("formats", i), f"format '{f}' is listed twice")
+            seen.add(f)
+        return self
+
+
+class Dashboard(Model):
+    enabled: Bool = False
+    compare_with: tuple[Name, ...] = ()
+
+
+class Sweep(Model):
+    grid: Map(Annotated[tuple[Any, ...], Field(min_length=1)]) = Field(default_factory=lambda: FrozenDict())
+    zip: Map(Annotated[tuple[Any, ...], Field(min_length=1)]) = Field(default_factory=lambda: FrozenDict())
+
+    @model_validator(mode="after")
+    def _check(self):
+        if not self.grid and not self.zip:
+            raise field_error((), "no swept parameters (expected grid and/or zip with at least one path)")
+        lengths = {k: len(v) for k, v in self.zip.items()}
+        if lengths:
+            first = next(iter(lengths))
+            for key, n in lengths.items():
+                if n != lengths[first]:
+                    raise field_error(("zip", key), f"{n} values but zip '{first}' has "
+                                      f"{lengths[first]} (expected zip lists of equal lengths)")
+        for key in self.grid:
+            if key in self.zip:
+                raise field_error(("zip", key), f"'{key}' is swept in both grid and zip")
+        return self
+
+
+# ---- the study ------------------------------------------------------------------------------
+
+_FOLDER_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
+
+
+def _folder_name(v: str) -> str:
+    if not _FOLDER_NAME.match(v):
+        raise field_error((), f"got '{v}' (expected a folder name: letters, digits, '_', '-' or '.', "
+                          "starting with a letter or digit)")
+    return v
+
+
+
+class StudyConfig(Model):
+    """One study (its `extends` already merged): a motion problem, or a sweep of them."""
+
+    name: Annotated[Name, AfterValidator(_folder_name)]
+    description: Optional[Text] = None
+    robot: Name
+    motion: Motion
+    discretization: Discretization = Discretization()
+    friction: Friction = Friction()
+    criteria: Annotated[tuple[CriterionSpec, ...], Field(min_length=1)]
+    constraints: tuple[ConstraintSpec, ...] = ()
+    solver: Solver = Solver()
+    post: Post = Post()
+    exports: Exports = Exports()
+    dashboard: Dashboard = Dashboard()
+    sweep: Optional[Sweep] = None
+
+    @model_validator(mode="after")
+    def _check(self):
+        for kind in ("criteria", "constraints"):
+            seen = {}
+            for i, term in enumerate(getattr(self, kind)):
+                if term.name in seen:
+                    raise field_error((kind, i, "name"), f"name '{term.name}' is already used by "
+                                      f"{kind}[{seen[term.name]}] (expected unique names; add name: ...)")
+                seen[term.name] = i
+        for i, term in enumerate(self.criteria):
+            if term.type == "time" and not self.motion.free_time:
+                raise field_error(("criteria", i, "type"), "a time criterion needs a free final time "
+                                  "(expected motion.free_time: true)")
+        for i, term in enumerate(self.constraints):
+            if term.type == "contact_stability":
+                if not self.motion.contacts:
+                    raise field_error(("constraints", i, "type"), "contact_stability without "
+                                      "contacts (expected motion.contacts to list at least one)")
+                for j, c in enumerate(term.contacts or ()):
+                    if c not in self.motion.contacts:
+                        raise field_error(("constraints", i, "contacts", j), f"contact '{c}' is not "
+                                          f"in motion.contacts (expected one of: "
+                                          f"{', '.join(self.motion.contacts)})")
+        return self
+
+    def resolved_dict(self) -> dict:
+        """Fully resolved plain data (defaults included; tuples as lists, mappings as dicts)."""
+        data = _plain(self.model_dump(mode="json"))
+        for kind in ("criteria", "constraints"):  # type and name first: easier to read
+            data[kind] = [{"type": t["type"], "name": t["name"], **t} for t in data[kind]]
+        return data
+
+    def without_sweep(self) -> "StudyConfig":
+        return self.model_copy(update={"sweep": None})
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def canonical_json(data) -> str:
+    """JSON with sorted keys and fixed separators: equal data gives equal text."""
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+
+
+def point_hash(resolved: dict) -> str:
+    """Stable identity of a resolved config: sha256 of its canonical JSON, first 12 hex digits."""
+    return hashlib.sha256(canonical_json(resolved).encode("utf-8")).hexdigest()[:12]
