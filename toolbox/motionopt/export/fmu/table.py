@@ -27,8 +27,9 @@ def encode_table(data: np.ndarray) -> bytes:
     return HEADER.pack(MAGIC, VERSION, rows, cols, 0) + data.tobytes()
 
 
-def decode_table(blob: bytes) -> np.ndarray:
-    """File bytes -> (R, C) float64; ValueError with the reason if the file is malformed."""
+def decode_table(blob: bytes, columns: int | None = None) -> np.ndarray:
+    """File bytes -> (R, C) float64; ValueError with the reason if the file is malformed (or
+    does not have `columns` columns, when given)."""
     if len(blob) < HEADER.size:
         raise ValueError(f"truncated: {len(blob)} bytes, header needs {HEADER.size}")
     magic, version, rows, cols, flags = HEADER.unpack_from(blob)
@@ -36,7 +37,7 @@ def decode_table(blob: bytes) -> np.ndarray:
         raise ValueError("bad magic")
     if version != VERSION or flags != 0:
         raise ValueError(f"unsupported version {version} / flags {flags}")
-    if rows < 1 or cols < 2:
+    if rows < 1 or cols < 2 or (columns is not None and cols != columns):
         raise ValueError(f"bad shape {rows} x {cols}")
     if len(blob) != HEADER.size + 8 * rows * cols:
         raise ValueError(f"{len(blob)} bytes for {rows} x {cols} values")
