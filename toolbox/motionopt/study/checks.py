@@ -48,6 +48,10 @@ def _robot_checks(config, robot) -> list[tuple[tuple, str]]:
                 extra = suggest(value, choices) if choices else " (this robot defines no postures; use {joints: {...}})"
                 out.append((("motion", key), f"unknown posture '{value}' for robot '{robot.name}'{extra}"))
         else:
+            if value.from_ is not None and value.from_ not in postures:
+                extra = suggest(value.from_, postures) if postures else " (this robot defines no postures)"
+                out.append((("motion", key, "from"), f"unknown posture '{value.from_}' for robot "
+                            f"'{robot.name}'{extra}"))
             for name in value.joints:
                 joint(("motion", key, "joints", name), name)
             if value.base is not None and not robot.floating_base:

@@ -155,8 +155,22 @@ def _is_model(tp) -> bool:
     return isinstance(tp, type) and issubclass(tp, BaseModel)
 
 
+def model_keys(model) -> list[str]:
+    """The keys a model accepts in a file (aliases where the field has one)."""
+    return [info.alias or name for name, info in model.model_fields.items()]
+
+
+def field_name(model, key) -> str | None:
+    """Field name for a file key (alias or name), or None."""
+    for name, info in model.model_fields.items():
+        if key == (info.alias or name):
+            return name
+    return None
+
+
 def field_type(model, name: str):
-    """Annotation of a model field with its metadata re-attached (Annotated[...])."""
+    """Annotation of a model field (by name or alias) with its metadata re-attached (Annotated[...])."""
+    name = field_name(model, name) or name
     info = model.model_fields[name]
     meta = list(info.metadata)
     if info.discriminator is not None:
@@ -194,7 +208,7 @@ def step(tp, part):
             return step(args[0], part)
         return Any, True
     if _is_model(bare):
-        if isinstance(part, str) and part in bare.model_fields:
+        if isinstance(part, str) and field_name(bare, part):
             return field_type(bare, part), True
         return Any, True
     origin = typing.get_origin(bare)
@@ -229,7 +243,7 @@ def _enter(tp, part):
                 return nxt
         return None
     if _is_model(bare):
-        return field_type(bare, part) if isinstance(part, str) and part in bare.model_fields else None
+        return field_type(bare, part) if isinstance(part, str) and field_name(bare, part) else None
     origin, args = typing.get_origin(bare), typing.get_args(bare)
     if origin in (tuple, list):
         if not isinstance(part, int):
@@ -332,7 +346,7 @@ def problem_from_error(err: dict, root_type, data, *, top_keys_extra=()) -> tupl
         return path + tuple(ctx.get("subpath", ())), message
     if etype == "extra_forbidden":
         bare = _split(parent)[0] if parent is not None else None
-        allowed = list(bare.model_fields) if _is_model(bare) else []
+        allowed = model_keys(bare) if _is_model(bare) else []
         if not path[:-1]:
             allowed += list(top_keys_extra)
         return path, f"unknown key '{path[-1]}'" + suggest(path[-1], allowed)

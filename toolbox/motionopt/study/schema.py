@@ -99,7 +99,7 @@ def _is_str(v):
 
 
 def _is_map(v):
-    return isinstance(v, dict)
+    return isinstance(v, (dict, BaseModel))  # a model instance when serializing
 
 
 def _is_seq(v):
@@ -114,7 +114,7 @@ def _is_number(v):
 
 
 class Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=False)
 
 
 class BasePose(Model):
@@ -125,6 +125,9 @@ class BasePose(Model):
 
 
 class PostureSpec(Model):
+    """A posture given joint by joint, starting `from` a named posture (default: the neutral one)."""
+
+    from_: Optional[Name] = Field(None, alias="from")
     joints: Map(Number) = Field(default_factory=lambda: FrozenDict())
     base: Optional[BasePose] = None
 
@@ -373,8 +376,8 @@ class BodyOrientationConstraint(Constraint):
     frame: Name
     at: At
     orientation: Annotated[
-        Union[Annotated[Literal["initial"], Tag("keyword")], Annotated[Vec3, Tag("rpy")]],
-        _choice({"keyword": _is_str, "rpy": _is_seq}, "expected 'initial' or [roll, pitch, yaw]"),
+        Union[Annotated[Literal["initial", "final"], Tag("keyword")], Annotated[Vec3, Tag("rpy")]],
+        _choice({"keyword": _is_str, "rpy": _is_seq}, "expected 'initial', 'final' or [roll, pitch, yaw]"),
     ] = "initial"
 
 
@@ -516,7 +519,7 @@ class StudyConfig(Model):
 
     def resolved_dict(self) -> dict:
         """Fully resolved plain data (defaults included; tuples as lists, mappings as dicts)."""
-        data = _plain(self.model_dump(mode="json"))
+        data = _plain(self.model_dump(mode="json", by_alias=True))
         for kind in ("criteria", "constraints"):  # type and name first: easier to read
             data[kind] = [{"type": t["type"], "name": t["name"], **t} for t in data[kind]]
         return data

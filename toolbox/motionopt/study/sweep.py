@@ -19,7 +19,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import UserError
-from .diagnostics import SourceMap, _is_model, _is_union, _split, field_type, located_error, suggest
+from .diagnostics import (SourceMap, _is_model, _is_union, _split, field_name, field_type, located_error,
+                          model_keys, suggest)
 
 _TOKEN = re.compile(r"([^\[\]]*)((?:\[-?\d+\])*)")
 _NAMED_LISTS = ("criteria", "constraints")
@@ -60,9 +61,9 @@ def resolve_key(key: str, raw: dict, root_type) -> tuple:
                 raise ValueError(f"'{_dotted(path)}' is {_kind(node)}: it has no field '{part}'")
             bare, meta = _split(tp)
         if _is_model(bare):
-            if not isinstance(part, str) or part not in bare.model_fields:
+            if not isinstance(part, str) or not field_name(bare, part):
                 where = f"'{_dotted(path)}'" if path else "the study"
-                raise ValueError(f"{where} has no field {_show(part)}" + suggest(part, list(bare.model_fields)))
+                raise ValueError(f"{where} has no field {_show(part)}" + suggest(part, model_keys(bare)))
             tp = field_type(bare, part)
             node = node.get(part) if isinstance(node, dict) else None
             path.append(part)
