@@ -1,0 +1,146 @@
+"""The same path at another speed, re-sampled at the controller rate and recomputed with Pinocchio.
+
+`retime(reference, robot, factor=0.5)` plays the optimized joint path at half speed (a first trial
+on hardware): q'(t') = q(s), qd' = f qd(s), qdd' = f^2 qdd(s) with s = f t' and f the speed factor,
+on the reference's own sample period. The duration is rounded up to a whole number of periods so the
+last sample is exactly the last state of the path (the factor actually used is in
+meta["retime"]["factor"]). Between the reference samples the path is the quintic Hermite curve of
+`resample.HermitePath` (exact at the samples).
+
+Everything physical is then recomputed by `numeric.reference_from_joint_motion`: base from the
+support contact held where the reference had it, torques with friction (meta "friction", "c_r"),
+support wrench, centres of pressure, ZMP. Further contacts (double support) keep the reference's
+wrenches plus a least-squares share of the change of the base wrench (`physics.WrenchSplit`):
+slower motions need less dynamic force, and that difference is spread over all feet as evenly as
+the kinematics allow. On a fixed base, extra contact wrenches are kept as they were at that point of
+the path. The result is re-checked (`limits.check_limits`) and the verdict stored in
+meta["retime"]["check"].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import numeric
+from ..errors import UserError
+from .limits import DEFAULT_TOL, check_limits, summary
+from .physics import (DEFAULT_MOMENT_LENGTH, WrenchSplit, contact_setup, friction_setup, full_state,
+                      support_placement)
+from .resample import path_of, sample_period, uniform_grid, warp
+
+
+def _interp_wrench(reference, name, s):
+    t = reference.t - reference.t[0]
+    w = reference.wrenches[name]
+    return np.stack([np.interp(s, t, w[:, i]) for i in range(6)], axis=1)
+
+
+def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), others_ref=None,
+                          base_ref=None, friction=True, c_r=100.0, moment_length=DEFAULT_MOMENT_LENGTH,
+                          meta=None):
+    """Full Reference of joint states with extra contact wrenches shared by least squares.
+
+    others_ref: contact -> (M, 6) wrenches to start from (reference distribution); base_ref: (M, 6)
+    base rows of RNEA they balance. Both None: the whole base wrench is shared among the contacts.
+    """
+    other_wrenches = {}
+    if others and robot.floating_base:
+        split = WrenchSplit(robot, support, others, moment_length)
+        other_wrenches = {c: np.zeros((len(t), 6)) for c in others}
+        for k in range(len(t)):
+            qf, vf, af = full_state(robot, support, placement, q[k], v[k], a[k])
+            ref_k = {c: others_ref[c][k] for c in others} if others_ref is not None else None
+            w = split.others_for(qf, vf, af, base_ref[k] if base_ref is not None else None, ref_k)
+            for c in others:
+                other_wrenches[c][k] = w[c]
+    elif others:
+        if others_ref is None:
+            raise UserError("a fixed-base motion with extra contacts needs their wrenches")
+        other_wrenches = {c: np.asarray(others_ref[c]) for c in others}
+    return numeric.reference_from_joint_motion(
+        robot, t, q, v, a, support=support if robot.floating_base else None,
+        support_placement=placement, other_wrenches=other_wrenches or None,
+        friction=friction, c_r=c_r, meta=meta)
+
+
+def retime_profile(reference, robot, t_rel, s, sd, sdd, *, support=None, others=None, friction=None,
+                   c_r=None, moment_length=DEFAULT_MOMENT_LENGTH, meta=None):
+    """Reference of the reference's path under the timing law s(t) given at times `t_rel` (from 0)."""
+    support, others = contact_setup(reference, robot, support, others)
+    friction, c_r = friction_setup(reference, friction, c_r)
+    path = path_of(reference)
+    s = np.clip(np.asarray(s, float), *path.path_interval)
+    sd = np.broadcast_to(np.asarray(sd, float), s.shape)
+    sdd = np.broadcast_to(np.asarray(sdd, float), s.shape)
+    q, v, a = warp(path, s, sd, sdd)
+    placement = support_placement(robot, reference, 0, support) if robot.floating_base else None
+    others_ref = base_ref = None
+    if others:
+        others_ref = {c: _interp_wrench(reference, c, s) for c in others}
+        if robot.floating_base:
+            # Base rows at the reference timing (sd = 1, sdd = 0) at the same path points.
+            split = WrenchSplit(robot, support, others, moment_length)
+            qr, vr, ar = warp(path, s, np.ones_like(s), np.zeros_like(s))
+            base_ref = np.array([split.base_rows(*full_state(robot, support, placement, qr[k], vr[k], ar[k]))
+                                 for k in range(len(s))])
+    full_meta = {**(reference.meta or {}), "support": support, "others": list(others),
+                 "friction": friction, "c_r": c_r, **(meta or {})}
+    return reference_from_states(robot, reference.t[0] + np.asarray(t_rel, float), q, v, a,
+                                 support=support, placement=placement, others=others,
+                                 others_ref=others_ref, base_ref=base_ref, friction=friction, c_r=c_r,
+                                 moment_length=moment_length, meta=full_meta)
+
+
+def retime(reference, robot, factor: float | None = None, duration: float | None = None, *,
+           rate: float | None = None, support=None, others=None, friction=None, c_r=None,
+           moment_length: float = DEFAULT_MOMENT_LENGTH, check: bool = True, tol: float = DEFAULT_TOL):
+    """The reference's path at speed `factor` (0.5 = half speed) or lasting `duration` [s].
+
+    Parameters
+    ----------
+    reference : Reference
+        Sampled motion (its sample period is kept unless `rate` [Hz] is given).
+    robot : RobotModel
+    factor, duration : float
+        Exactly one: speed factor (> 0) or new duration (> 0, rounded up to whole periods).
+    support, others, friction, c_r
+        Contact setup and friction model; default from reference.meta.
+    moment_length : float
+        Length [m] scaling moments against forces in the least-squares wrench sharing.
+    check : bool
+        Run `check_limits` on the result and store its summary in meta["retime"]["check"].
+
+    Returns
+    -------
+    Reference
+        Same path, new timing, physics recomputed; meta["retime"] = {factor, requested, duration,
+        source_duration, rate, wrench_sharing, check}.
+    """
+    if (factor is None) == (duration is None):
+        raise UserError("retime: give exactly one of factor or duration")
+    T = reference.duration
+    if T <= 0:
+        raise UserError("retime: the reference has no duration")
+    if factor is not None:
+        if not np.isfinite(factor) or factor <= 0:
+            raise UserError(f"retime: speed factor must be > 0, got {factor}")
+        target = T / factor
+    else:
+        if not np.isfinite(duration) or duration <= 0:
+            raise UserError(f"retime: duration must be > 0, got {duration}")
+        target = float(duration)
+    dt = 1.0 / rate if rate else sample_period(reference.t)
+    grid, T_new = uniform_grid(target, dt)
+    f = T / T_new
+    s = f * grid
+    s[-1] = T
+    info = {"factor": f, "requested": {"factor": factor, "duration": duration}, "duration": T_new,
+            "source_duration": T, "rate": 1.0 / dt,
+            "wrench_sharing": "reference wrenches + least-squares share of the base-wrench change "
+                              f"(moments / {moment_length} m)"}
+    out = retime_profile(reference, robot, grid, s, f, 0.0, support=support, others=others,
+                         friction=friction, c_r=c_r, moment_length=moment_length, meta={"retime": info})
+    if check:
+        info = {**info, "check": summary(check_limits(out, robot, tol=tol))}
+        out = out.with_meta(retime=info)
+    return out
