@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Small floating-base biped for fast tests: 2 legs x 4 joints, a torso joint about an
+<!-- Small floating-base biped for fast tests: 2 legs x 5 joints, a torso joint about an
      unaligned axis, an arm with a revolute and a prismatic joint, and a gripper joint to lock.
      Written for motionopt; masses and inertias are round numbers, not a real robot. -->
 <robot name="mini_biped">
@@ -74,10 +74,24 @@
   </joint>
   <joint name="left_ankle_pitch" type="revolute">
     <parent link="left_shin"/>
-    <child link="left_foot"/>
+    <child link="left_ankle"/>
     <origin xyz="0 0 -0.3" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.2" upper="0.8" effort="80" velocity="7"/>
+  </joint>
+  <link name="left_ankle">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.3"/>
+      <inertia ixx="0.0003" ixy="0" ixz="0" iyy="0.0003" iyz="0" izz="0.0003"/>
+    </inertial>
+  </link>
+  <joint name="left_ankle_roll" type="revolute">
+    <parent link="left_ankle"/>
+    <child link="left_foot"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-0.5" upper="0.5" effort="60" velocity="6"/>
   </joint>
   <joint name="left_sole_fix" type="fixed">
     <parent link="left_foot"/>
@@ -147,10 +161,24 @@
   </joint>
   <joint name="right_ankle_pitch" type="revolute">
     <parent link="right_shin"/>
-    <child link="right_foot"/>
+    <child link="right_ankle"/>
     <origin xyz="0 0 -0.3" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.2" upper="0.8" effort="80" velocity="7"/>
+  </joint>
+  <link name="right_ankle">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.3"/>
+      <inertia ixx="0.0003" ixy="0" ixz="0" iyy="0.0003" iyz="0" izz="0.0003"/>
+    </inertial>
+  </link>
+  <joint name="right_ankle_roll" type="revolute">
+    <parent link="right_ankle"/>
+    <child link="right_foot"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-0.5" upper="0.5" effort="60" velocity="6"/>
   </joint>
   <joint name="right_sole_fix" type="fixed">
     <parent link="right_foot"/>

@@ -1,4 +1,4 @@
-# Small floating-base biped for fast tests (11 actuated joints after locking the gripper).
+# Small floating-base biped for fast tests (13 actuated joints after locking the gripper).
 # Covers every joint type the dynamics support: revolute about x/y, revolute about an unaligned axis
 # (torso_tilt), prismatic (forearm_slide), fixed (sole frames), plus a locked joint (gripper).
 name: mini_biped
@@ -29,10 +29,12 @@ joints:
   left_hip_pitch:    {type: leg}
   left_knee:         {type: leg}
   left_ankle_pitch:  {type: leg}
+  left_ankle_roll:   {type: leg}
   right_hip_roll:    {type: leg}
   right_hip_pitch:   {type: leg}
   right_knee:        {type: leg}
   right_ankle_pitch: {type: leg}
+  right_ankle_roll:  {type: leg}
   torso_tilt:        {type: torso}
   shoulder_pitch:    {type: arm}
   forearm_slide:     {type: arm, K_em: 200.0, R: 2.0}   # linear actuator: N/A and N limits
