@@ -1,0 +1,2 @@
+name: cycle_a
+extends: cycle_b.yaml

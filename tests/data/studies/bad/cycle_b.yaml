@@ -1,0 +1,2 @@
+name: cycle_b
+extends: cycle_a.yaml
