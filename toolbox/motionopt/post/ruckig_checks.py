@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .limits import DEFAULT_TOL, worst
+from .resample import sample_period
 
 
 @dataclass(frozen=True)
@@ -237,7 +238,7 @@ def check_jerk(reference, limits: KinematicLimits | dict, *, tol: float = DEFAUL
     (v, tv), (a, ta), (j, tj) = finite_differences(t, q)
     out = {
         "tol": tol,
-        "rate": float(1.0 / np.median(np.diff(t))),
+        "rate": 1.0 / sample_period(t),
         "hold": bool(hold),
         "velocity": worst(np.abs(v) / limits.v_max, names, tv, tol),
         "acceleration": worst(np.abs(a) / limits.a_max, names, ta, tol),
