@@ -289,6 +289,28 @@ def _wait_for_port(host: str, port: int, proc, timeout: float = 15.0) -> None:
     raise UserError(f"the rerun server did not listen on {host}:{port} within {timeout:.0f} s")
 
 
+def rerun_cli() -> str:
+    """Path of the `rerun` binary shipped with rerun-sdk (RERUN_CLI_PATH overrides it)."""
+    import os
+    import shutil
+
+    if os.environ.get("RERUN_CLI_PATH"):
+        return os.environ["RERUN_CLI_PATH"]
+    try:
+        import rerun_cli
+
+        exe = Path(rerun_cli.__file__).parent / ("rerun.exe" if sys.platform.startswith("win")
+                                                 else "rerun")
+        if exe.is_file():
+            return str(exe)
+    except ImportError:
+        pass
+    found = shutil.which("rerun")
+    if not found:
+        raise UserError("the rerun command-line tool is not installed (pip install rerun-sdk)")
+    return found
+
+
 def serve_dashboard(cases, robot, bind: str | None = None, summaries=None, *,
                     with_robot: bool = True, wait: bool = True):
     """Serve the comparison over gRPC on `bind` (default 127.0.0.1:9876) until interrupted.
@@ -299,8 +321,15 @@ def serve_dashboard(cases, robot, bind: str | None = None, summaries=None, *,
     """
     host, port = parse_address(bind)
     comp = Comparison(cases, robot, summaries, with_robot=with_robot)
-    cmd = [sys.executable, "-m", "rerun", "--serve-grpc", "--bind", host, "--port", str(port)]
+    import signal
+
+    cmd = [rerun_cli(), "--serve-grpc", "--bind", host, "--port", str(port)]
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL)
+
+    def _stop(signum, frame):  # SIGTERM ends the server like Ctrl-C does
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, _stop) if wait else None
     try:
         _wait_for_port(host, port, proc)
         connect_host = "127.0.0.1" if host == "0.0.0.0" else ("::1" if host == "::" else host)
@@ -315,20 +344,40 @@ def serve_dashboard(cases, robot, bind: str | None = None, summaries=None, *,
         print(f"serving on {host}:{port}; view with: rerun {url}  (Ctrl-C to stop)", flush=True)
         proc.wait()
     except BaseException:
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        stop_server(proc)
         raise
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return proc, url
+
+
+def stop_server(proc) -> None:
+    """End a server started by `serve_dashboard` (this process's own child, by its handle)."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 def connect_dashboard(cases, robot, addr: str | None = None, summaries=None, *,
                       with_robot: bool = True, timeout: float = 30.0) -> str:
     """Send the comparison to a running viewer or proxy (default rerun+http://127.0.0.1:9876/proxy)."""
+    from urllib.parse import urlsplit
+
     url = grpc_url(addr)
+    parts = urlsplit(url)
+    if parts.hostname:  # fail fast: the SDK would otherwise buffer and retry for a long time
+        default = 443 if parts.scheme.endswith("https") else 9876
+        try:
+            with socket.create_connection((parts.hostname, parts.port or default), timeout=3.0):
+                pass
+        except OSError as exc:
+            raise UserError(f"no rerun viewer or server is listening at {url} ({exc.strerror or exc}); "
+                            "start one with `rerun` or use --save") from None
     comp = Comparison(cases, robot, summaries, with_robot=with_robot)
     rec = _new_recording(comp.name)
     rec.connect_grpc(url, default_blueprint=comp.blueprint)

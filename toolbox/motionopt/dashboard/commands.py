@@ -1,0 +1,102 @@
+"""`motionopt dashboard` and `motionopt report`: argparse only here; rerun, matplotlib and
+Pinocchio are imported inside the handlers so `motionopt --help` stays instant."""
+
+from __future__ import annotations
+
+import argparse
+
+RESULT_HELP = "run folder (with reference.npz, optional summary.json) or reference .npz file"
+
+
+def _add_inputs(p: argparse.ArgumentParser) -> None:
+    p.add_argument("results", nargs="+", metavar="RESULT", help=RESULT_HELP)
+    p.add_argument("--labels", nargs="+", metavar="LABEL",
+                   help="one label per result (default: run folder name or file stem)")
+    p.add_argument("--robot", metavar="ROBOT",
+                   help="robot name under models/ or robot folder (default: the references' robot)")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "dashboard", help="compare results in a rerun dashboard (.rrd file, served, or sent)",
+        description="Compare motions (e.g. friction on vs off) in a rerun dashboard: the robot in "
+                    "3D with support polygon and ZMP, joint angles, torques with the torque-speed "
+                    "band, power, energy split, contact forces and cone margins.",
+        epilog="Example: motionopt dashboard runs/kick_fr runs/kick_nofr --labels 'friction on' "
+               "'friction off' --save kick.rrd")
+    _add_inputs(p)
+    sink = p.add_mutually_exclusive_group(required=True)
+    sink.add_argument("--save", metavar="FILE.rrd", help="write a .rrd file (open it with `rerun FILE.rrd`)")
+    sink.add_argument("--serve", action="store_true",
+                      help="serve over gRPC until Ctrl-C (localhost unless --bind says otherwise)")
+    sink.add_argument("--connect", nargs="?", const="", metavar="ADDR",
+                      help="send to a running viewer (default rerun+http://127.0.0.1:9876/proxy; "
+                           "ADDR: URL, host:port or port)")
+    p.add_argument("--no-robot-3d", dest="with_robot", action="store_false",
+                   help="leave out the robot meshes (smaller file; soles, ZMP and CoM stay)")
+    p.add_argument("--bind", metavar="ADDR", default=None,
+                   help="with --serve: address to listen on, host[:port] (default 127.0.0.1:9876)")
+    p.set_defaults(func=_dashboard)
+
+    r = subparsers.add_parser(
+        "report", help="write PNG plots and report.md comparing results",
+        description="Write a static comparison report: PNG plots (no display needed) of the "
+                    "dashboard's series and report.md with the table of figures.",
+        epilog="Example: motionopt report runs/kick_fr runs/kick_nofr --out reports/kick")
+    _add_inputs(r)
+    r.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
+    r.set_defaults(func=_report)
+
+
+def _load(args):
+    """(cases, robot) from the command line, every mistake as one UserError."""
+    from ..errors import UserError
+    from ..model import load_robot
+    from .series import Case, load_case
+
+    if args.labels is not None and len(args.labels) != len(args.results):
+        raise UserError(f"{len(args.labels)} labels for {len(args.results)} results")
+    labels = args.labels or [None] * len(args.results)
+    cases = [load_case(path, label) for path, label in zip(args.results, labels)]
+    robots = sorted({c.reference.robot for c in cases})
+    if args.robot is None and len(robots) > 1:
+        raise UserError(f"results are for different robots ({', '.join(robots)}); "
+                        "compare results of one robot")
+    robot = load_robot(args.robot or robots[0])
+    if args.labels is None:  # same folder names in different parents: make labels distinct
+        seen: dict[str, int] = {}
+        renamed = []
+        for c in cases:
+            seen[c.label] = seen.get(c.label, 0) + 1
+            label = c.label if seen[c.label] == 1 else f"{c.label} ({seen[c.label]})"
+            renamed.append(Case(label, c.reference, c.summary, c.source))
+        cases = renamed
+    return cases, robot
+
+
+def _dashboard(args) -> int:
+    from ..errors import UserError
+
+    if args.bind is not None and not args.serve:
+        raise UserError("--bind only goes with --serve")
+    cases, robot = _load(args)
+    from . import rerun_dashboard as rd
+
+    if args.save:
+        path = rd.write_dashboard(cases, robot, args.save, with_robot=args.with_robot)
+        print(f"wrote {path} ({len(cases)} cases); open it with: rerun {path}")
+    elif args.serve:
+        rd.serve_dashboard(cases, robot, bind=args.bind, with_robot=args.with_robot)
+    else:
+        url = rd.connect_dashboard(cases, robot, args.connect or None, with_robot=args.with_robot)
+        print(f"sent {len(cases)} cases to {url}")
+    return 0
+
+
+def _report(args) -> int:
+    cases, robot = _load(args)
+    from .report import write_report
+
+    paths = write_report(cases, robot, args.out)
+    print(f"wrote {paths[0]} and {len(paths) - 1} plots in {args.out}")
+    return 0
