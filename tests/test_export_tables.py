@@ -47,7 +47,8 @@ def test_round_trip_is_exact(reference, tmp_path):
 
 def test_sidecar_contents(tmp_path):
     ref = make_reference(n=21, duration=1.0, joints=("hip", "slider"),
-                         meta={"study_hash": "f00d", "checks": {"torque": "ok"}, "check_speed": "ok", "c_r": 0.1})
+                         meta={"study_hash": "f00d", "checks": {"torque": "ok"}, "check_speed": "ok", "c_r": 0.1,
+                               "retime": {"factor": 1.2, "check": {"ok": True}}})
     csv, side = write_csv(ref, tmp_path / "ref.csv", joint_units={"slider": "m"})
     assert side == sidecar_path(csv) and side.name == "ref.csv.json"
     data = json.loads(side.read_text())
@@ -60,7 +61,7 @@ def test_sidecar_contents(tmp_path):
     assert [c["name"] for c in data["columns"]] == csv.read_text().splitlines()[0].split(",")
     assert data["rate_hz"] == pytest.approx(20.0)
     assert data["source"]["study_hash"] == "f00d"
-    assert data["checks"] == {"checks": {"torque": "ok"}, "check_speed": "ok"}
+    assert data["checks"] == {"checks": {"torque": "ok"}, "check_speed": "ok", "retime.check": {"ok": True}}
     assert data["meta"]["c_r"] == 0.1 and data["samples"] == 21
 
 

@@ -50,17 +50,26 @@ def sample_rate(t: np.ndarray, meta: dict | None = None) -> float | None:
 
 
 def provenance(meta: dict) -> dict:
-    """Study hash and check results found in a reference's meta (None / {} when absent)."""
+    """Study hash and check results found in a reference's meta (None / {} when absent).
+
+    Checks are every entry whose key starts with "check" ("checks", "check_limits", ...) at any
+    depth, keyed by its dotted path (e.g. "retime.check" from the post-processing stage)."""
     study_hash = meta.get("study_hash")
     if study_hash is None and isinstance(meta.get("study"), dict):
         study_hash = meta["study"].get("hash")
-    checks = {}
-    if isinstance(meta.get("checks"), (dict, list)):
-        checks["checks"] = meta["checks"]
-    for key, value in meta.items():
-        if key != "checks" and key.startswith("check"):
-            checks[key] = value
-    return {"study_hash": study_hash, "checks": checks}
+    return {"study_hash": study_hash, "checks": _find_checks(meta)}
+
+
+def _find_checks(obj, prefix: str = "") -> dict:
+    found = {}
+    if isinstance(obj, dict):
+        for key, value in obj.items():
+            path = f"{prefix}.{key}" if prefix else str(key)
+            if str(key).startswith("check"):
+                found[path] = value
+            else:
+                found.update(_find_checks(value, path))
+    return found
 
 
 def _json_default(value):

@@ -336,7 +336,7 @@ def describe(reference, version: int, *, interpolation: str = "hermite", end: st
                         field=what)
     table = encode_table(data)
     t = reference.t
-    step = float(np.median(np.diff(t))) if len(t) > 1 else 1e-3
+    step = float(f"{np.median(np.diff(t)):.12g}") if len(t) > 1 else 1e-3  # a readable default
     layout = "\n".join(f"{v.name}|{v.vr}|{v.causality}|{v.unit}|{v.start}|{v.derivative}" for v in variables)
     token = "{" + str(uuid.UUID(content_hash(str(version), ident, layout, table, length=32))) + "}"
     study = reference.meta.get("study_hash")
