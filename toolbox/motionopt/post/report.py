@@ -195,7 +195,7 @@ def post_process(reference, robot, options=None) -> dict:
     report["limits"] = lim
     verdict["limits"] = lim["ok"]
 
-    accel = None if opt.accel_limits is None else opt.accel_limits
+    accel = opt.accel_limits
     if opt.toppra:
         tp = check_path_toppra(reference, robot, support=support, others=others, friction=friction,
                                c_r=c_r, accel_limits=accel, max_gridpoints=opt.toppra_gridpoints,
@@ -206,6 +206,8 @@ def post_process(reference, robot, options=None) -> dict:
             accel = np.array([tp["constraints"]["acceleration"]["limits"][j] for j in robot.joint_names])
     else:
         report["toppra"] = {"status": "skipped"}
+    if accel is False:
+        accel = None
 
     if opt.jerk_accel_time is not None or accel is None:
         jerk_limits = KinematicLimits.from_robot(robot, velocity_fraction=opt.jerk_velocity_fraction,

@@ -234,7 +234,8 @@ def check_jerk(reference, limits: KinematicLimits | dict, *, tol: float = DEFAUL
         t = np.concatenate([t[0] - dt0 * np.arange(3, 0, -1), t, t[-1] + dt1 * np.arange(1, 4)])
         q = np.concatenate([np.repeat(q[:1], 3, axis=0), q, np.repeat(q[-1:], 3, axis=0)])
     if len(t) < 4:
-        raise ValueError("check_jerk needs at least 4 samples")
+        return {"ok": False, "status": "too few samples", "samples": int(len(t)), "tol": tol,
+                "hold": bool(hold), "limits": limits.as_dict(names)}
     (v, tv), (a, ta), (j, tj) = finite_differences(t, q)
     out = {
         "tol": tol,

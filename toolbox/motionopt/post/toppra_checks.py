@@ -27,9 +27,12 @@ Per gridpoint i with toppra's interval [x_lo, x_hi] the ratio is max(1 / sqrt(x_
 the optimized path velocity against the largest admissible one (and the smallest one against it).
 The timing is inside when the worst ratio is <= 1 + tol (default tol 1e-3). At the samples the
 Hermite path has the reference's exact derivatives, so at the optimized timing toppra's
-coefficients are exact and an active constraint gives a ratio of 1 up to the optimizer's own
-tolerance; the tolerance absorbs that and the dry-friction model (toppra: u_d sign(qd), the
-reference: 2 u_d / pi atan(c_r qd)).
+coefficients are exact and a constraint the optimizer made active gives a ratio of 1 up to the
+optimizer's and the LP solver's precision, which the tolerance absorbs. The torque toppra sees is
+rigid body + u_d sign(qd): without the viscous term and with the sign instead of the reference's
+2 u_d / pi atan(c_r qd) (they differ only for |qd| of a few 1 / c_r). The reference's exact torque
+and its voltage are judged by `check_limits`, not here. Only the gridpoints are checked (the
+reference samples, thinned to `max_gridpoints`).
 
 Time-optimal duration of the same path: toppra's forward pass with the `seidel` solver wrapper and
 the `ParametrizeConstAccel` parametrizer (toppra issues #56 and #150: the default spline
@@ -263,6 +266,20 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
             cons = _grid_torque_constraint(memo, tlim, fs, gridpoints)
             how = ("Pinocchio, base from support '%s' at rest, other contacts %s: reference wrenches + "
                    "least-squares share of the change" % (support, list(others)))
+        elif others:
+            others_ref = [{c: reference.wrenches[c][k] for c in others} for k in idx]
+
+            def inv_dyn_at(i, q, qd, qdd):
+                import pinocchio as pin
+
+                qf, vf, af = full_state(robot, None, None, q, qd, qdd)
+                data = robot.new_data()
+                fext = numeric.contact_fext(robot, data, others_ref[i])
+                return np.array(pin.rnea(robot.model, data, qf, vf, af, fext))[robot.v_index]
+
+            memo = _Memo(inv_dyn_at)
+            cons = _grid_torque_constraint(memo, tlim, fs, gridpoints)
+            how = f"Pinocchio RNEA, fixed base, contact wrenches {list(others)} as in the reference"
         else:
             memo = _Memo(support_inverse_dynamics(robot, support, placement))
             cons = tc.JointTorqueConstraint(memo, tlim, fs,
