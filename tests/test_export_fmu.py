@@ -238,9 +238,15 @@ def test_time_offset_delays_the_table(fmus, reference, version):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-def test_bad_parameter_values_are_rejected(fmus, reference, version):
-    with pytest.raises(Exception):
-        fmpy.simulate_fmu(str(fmus[version]), start_values={"end_behaviour": 7}, stop_time=reference.t[-1])
+@pytest.mark.parametrize("values, reason", [({"end_behaviour": 7}, "end_behaviour must be 1 (hold) or 2 (loop)"),
+                                            ({"interpolation": 0}, "interpolation must be 1 (linear) or 2"),
+                                            ({"time_offset": float("nan")}, "time_offset must be finite")])
+def test_bad_parameter_values_are_rejected_by_the_fmu(fmus, reference, version, values, reason):
+    messages = []
+    with pytest.raises(fmpy.fmi1.FMICallException):
+        fmpy.simulate_fmu(str(fmus[version]), start_values=values, stop_time=reference.t[-1],
+                          logger=lambda *args: messages.append(args[-1].decode()))
+    assert any(reason in m for m in messages), messages
 
 
 # ---- the C code never trusts its resource file ------------------------------------------------------
@@ -295,6 +301,17 @@ def test_bad_table_makes_instantiation_fail_with_a_logged_error(fmus, reference,
     assert any("table.motab" in m for m in messages)
     with pytest.raises(ValueError):  # the Python reader agrees
         decode_table(blob, columns=_good_table(reference).shape[1])
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_unusual_unzip_folder_names_are_found(fmus, reference, version, tmp_path):
+    """FMI 2 passes a percent-encoded file URI, FMI 3 a native path: spaces, '%', '#', non-ASCII."""
+    unzipdir = tmp_path / "a dir %41 #1 é"
+    with zipfile.ZipFile(fmus[version]) as zf:
+        zf.extractall(unzipdir)
+    time, out = simulate(unzipdir, reference, interval=0.05)
+    _, table, _ = table_signals(reference)
+    assert np.max(np.abs(out - table)) < 1e-9
 
 
 @pytest.mark.parametrize("version", VERSIONS)

@@ -9,13 +9,13 @@ and 3000 seeded mutations. Compiled once per module with -fsanitize=address,unde
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from motionopt.errors import UserError
 from motionopt.export.fmu.build import c_sources_dir, fmi_headers_dir, find_compiler
 from motionopt.export.fmu.description import describe
 from motionopt.export.fmu.table import HEADER, TABLE_FILE, encode_table
@@ -42,7 +42,7 @@ def checker(tmp_path_factory, reference):
     """The sanitized host program, or a skip naming what is missing."""
     try:
         cc = find_compiler()
-    except Exception as exc:  # UserError: no compiler
+    except UserError as exc:
         pytest.skip(f"no C compiler: {exc}")
     work = tmp_path_factory.mktemp("asan")
     probe = work / "probe.c"
@@ -142,5 +142,4 @@ def test_sources_dir_is_the_fixed_glue():
     assert sorted(p.name for p in src.glob("*.[ch]")) == [
         "mo_fmi2.c", "mo_fmi3.c", "mo_model.c", "mo_model.h", "mo_table.c", "mo_table.h"]
     assert not (src / "mo_config.h").exists()  # generated per FMU, never in the repo
-    assert shutil.which  # keep shutil imported for readers running this module alone
-    assert Path(src).is_dir()
+    assert (Path(src).parent / "tests" / "mo_check.c").is_file()

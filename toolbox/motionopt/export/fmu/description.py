@@ -25,7 +25,7 @@ import numpy as np
 from ... import __version__
 from ...cache import content_hash
 from ...errors import UserError
-from ..columns import WRENCH, joint_unit
+from ..columns import WRENCH, joint_unit, resolve_joint_units
 from .table import TABLE_FILE, encode_table
 
 VR_TIME, VR_TIME_OFFSET, VR_END_BEHAVIOUR, VR_INTERPOLATION = 0, 1, 2, 3
@@ -289,7 +289,7 @@ def describe(reference, version: int, *, interpolation: str = "hermite", end: st
         raise UserError("time_offset must be finite", field="time_offset")
     if not reference.joint_names:
         raise UserError("the reference has no joints: nothing for an FMU to output", field="joint_names")
-    units = joint_units or {j: "rad" for j in reference.joint_names}
+    units = resolve_joint_units(reference, joint_units)
     ident = model_identifier or model_identifier_for(reference.robot)
     if not _IDENT.match(ident):
         raise UserError(f"model identifier {ident!r} must be a C identifier", field="model_identifier")
