@@ -205,3 +205,29 @@ def test_post_options_are_validated(rotor):
     ref = cubic_reference(rotor, 0.5, 0.5)
     with pytest.raises(UserError, match="retime_factors"):
         post_process(ref, rotor, {"retime_factor": [0.5]})
+
+
+def test_fixed_base_extra_contact_wrench(rotor):
+    """A constant tangential push on the rotor's marker (0.2 m off the axis) adds a constant torque;
+    toppra's torque family sees it at every gridpoint, retime keeps it."""
+    from dataclasses import replace
+
+    from motionopt.model import Contact, Sole
+
+    fid = rotor.frame_id("marker")
+    robot = replace(rotor, contacts={"tip": Contact("tip", "marker", fid, Sole(0.01, 0.01, 0.01, 0.01), 1.0)})
+    D, T = 0.5, 0.5
+    t, q, v, a = cubic(D, T, 101)
+    push = np.tile([0.0, 10.0, 0.0, 0.0, 0.0, 0.0], (len(t), 1))  # 10 N along the marker's y axis
+    ref = numeric.reference_from_joint_motion(robot, t, q, v, a, other_wrenches={"tip": push},
+                                              friction=False, meta={"others": ["tip"]})
+    offset = ref.tau[:, 0] - J * ref.qdd[:, 0]
+    np.testing.assert_allclose(np.abs(offset), 0.2 * 10.0, atol=1e-9)  # the push's moment arm
+    res = check_path_toppra(ref, robot, vel_limits=False, accel_limits=False, post_check=False)
+    assert "fixed base" in res["constraints"]["torque"]["inverse_dynamics"]
+    # tightest at a rest end, where J |q''| sd^2 + |offset| reaches u_max on the pushed side
+    sd_max = np.sqrt((U_MAX - 2.0) / (J * 6 * D / T ** 2))
+    assert res["families"]["torque"]["worst_ratio"] == pytest.approx(1 / sd_max, rel=1e-6)
+    same = retime(ref, robot, factor=1.0)
+    np.testing.assert_allclose(same.tau, ref.tau, atol=1e-9)
+    np.testing.assert_allclose(same.wrenches["tip"], push, atol=1e-12)

@@ -96,6 +96,7 @@ def support_inverse_dynamics(robot, support=None, placement=None, others_at=None
     if robot.floating_base and (support is None or placement is None):
         raise ValueError("a floating-base inverse dynamics needs the support contact and its placement")
     model = robot.model
+    data = model.createData()
 
     def inv_dyn(q, qd, qdd):
         qf, vf, af = full_state(robot, support, placement, np.asarray(q, float),
@@ -104,7 +105,6 @@ def support_inverse_dynamics(robot, support=None, placement=None, others_at=None
             others = others_at(qf, vf, af) if others_at is not None else {}
             _, tau = numeric.support_wrench(robot, qf, vf, af, support, others)
             return tau
-        data = model.createData()
         return np.array(pin.rnea(model, data, qf, vf, af))[robot.v_index]
 
     return inv_dyn
@@ -119,20 +119,20 @@ class WrenchSplit:
         self.others = tuple(others)
         self.contacts = (support,) + self.others
         self.weights = np.tile(np.r_[np.ones(3), np.full(3, moment_length)], len(self.contacts))
+        self._data = robot.new_data()  # one workspace, reused: createData costs ms on a humanoid
 
     def base_rows(self, qf, vf, af) -> np.ndarray:
         """(6,) base rows of RNEA without contact forces: what the contacts must supply."""
         import pinocchio as pin
 
-        data = self.robot.new_data()
-        return np.array(pin.rnea(self.robot.model, data, qf, vf, af))[:6]
+        return np.array(pin.rnea(self.robot.model, self._data, qf, vf, af))[:6]
 
     def share(self, qf, delta_base: np.ndarray) -> dict[str, np.ndarray]:
         """Per-contact wrench changes (contact frames) whose base rows sum to `delta_base`."""
         import pinocchio as pin
 
         model = self.robot.model
-        data = self.robot.new_data()
+        data = self._data
         pin.computeJointJacobians(model, data, qf)
         pin.framesForwardKinematics(model, data, qf)
         blocks = [pin.getFrameJacobian(model, data, self.robot.contacts[c].frame_id, pin.LOCAL)[:, :6].T

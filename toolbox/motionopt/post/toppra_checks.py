@@ -267,13 +267,13 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
             how = ("Pinocchio, base from support '%s' at rest, other contacts %s: reference wrenches + "
                    "least-squares share of the change" % (support, list(others)))
         elif others:
+            import pinocchio as pin
+
             others_ref = [{c: reference.wrenches[c][k] for c in others} for k in idx]
+            data = robot.new_data()
 
             def inv_dyn_at(i, q, qd, qdd):
-                import pinocchio as pin
-
                 qf, vf, af = full_state(robot, None, None, q, qd, qdd)
-                data = robot.new_data()
                 fext = numeric.contact_fext(robot, data, others_ref[i])
                 return np.array(pin.rnea(robot.model, data, qf, vf, af, fext))[robot.v_index]
 
