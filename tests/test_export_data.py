@@ -43,7 +43,7 @@ def make_reference(n: int = 41, duration: float = 2.0, joints=JOINTS, contacts=C
     base_pose = np.column_stack([pos, quat])
     base_twist = np.column_stack([np.full_like(t, 0.1), 0.05 * np.cos(t), -0.04 * np.sin(2 * t),
                                   np.zeros_like(t), 0.14 * np.cos(0.7 * t), 0.33 * np.cos(1.1 * t)])
-    base_acc = np.gradient(base_twist, t, axis=0)
+    base_acc = np.gradient(base_twist, t, axis=0) if n > 2 else np.zeros_like(base_twist)
     com = pos + np.array([0.0, 0.0, 0.05])
     zmp = np.column_stack([com[:, 0] + 0.02 * np.sin(3 * t), com[:, 1], np.zeros_like(t)])
     wrenches, cop = {}, {}
