@@ -83,7 +83,7 @@ def open_pool(workers: int | None = None, scheduler: str | None = None, dask_loc
         client = Client(cluster)
         try:
             yield Pool(client.get_executor(pure=False), dask_local,
-                       f"Dask LocalCluster of {dask_local} workers")
+                       f"Dask LocalCluster of {dask_local} worker{'s' if dask_local != 1 else ''}")
         finally:
             client.close()
             cluster.close()
