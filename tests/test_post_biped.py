@@ -195,3 +195,20 @@ def test_post_process_biped_end_to_end(biped, single, tmp_path):
     assert back["toppra"]["not_in_toppra"] and back["verdict"] == report["verdict"]
     with pytest.raises(UserError):
         post_process(single, biped, {"rest_posture": "crouchh"})
+
+
+def test_pulling_contact_fails_and_stays_json_safe(biped, single):
+    from dataclasses import replace
+
+    from motionopt.post import json_safe
+
+    w = single.wrenches["left_foot"].copy()
+    w[40:45, 2] = -5.0  # the ground pulls: no CoP, outside every cone
+    bad = replace(single, wrenches={"left_foot": w})
+    res = check_limits(bad, biped)
+    foot = res["contacts"]["left_foot"]
+    assert not res["ok"] and not foot["unilateral"]["ok"]
+    assert foot["unilateral"]["min_fz"] == -5.0 and foot["unilateral"]["index"] == 40
+    assert foot["cop_x"]["worst_ratio"] == np.inf and foot["friction_cone"]["worst_ratio"] == np.inf
+    text = json.dumps(json_safe(res), allow_nan=False)
+    assert json.loads(text)["contacts"]["left_foot"]["cop_x"]["worst_ratio"] is None

@@ -50,6 +50,11 @@ def contact_setup(reference, robot, support=None, others=None):
     for name in ((support,) if support else ()) + others:
         if name not in robot.contacts:
             raise UserError(f"unknown contact '{name}' for robot '{robot.name}'")
+    missing = [c for c in others if c not in reference.wrenches]
+    if missing:
+        raise UserError(f"the reference has no wrench for contact(s) {', '.join(missing)} listed as others")
+    if support in others:
+        raise UserError(f"contact '{support}' is both the support and one of the others")
     return support, others
 
 

@@ -148,11 +148,19 @@ def _transition_physics(robot, reference, tr, at: int, support, others, friction
     from .retime import reference_from_states
 
     placement = support_placement(robot, reference, at, support) if robot.floating_base else None
+    others_ref = None
+    if others and not robot.floating_base:  # fixed base: hold the motion's end wrenches
+        others_ref = {c: np.tile(reference.wrenches[c][at], (len(tr["t"]), 1)) for c in others}
     ref = reference_from_states(robot, tr["t"], tr["q"], tr["qd"], tr["qdd"], support=support,
-                                placement=placement, others=others, friction=friction, c_r=c_r)
+                                placement=placement, others=others, others_ref=others_ref,
+                                friction=friction, c_r=c_r)
     out = summary(check_limits(ref, robot, tol=tol))
-    out["wrenches"] = ("support wrench from the base rows" if not others else
-                       "whole base wrench shared among the contacts by least squares")
+    if not others:
+        out["wrenches"] = "support wrench from the base rows" if robot.floating_base else "none"
+    elif robot.floating_base:
+        out["wrenches"] = "whole base wrench shared among the contacts by least squares"
+    else:
+        out["wrenches"] = "contact wrenches held at the motion's end values"
     return out
 
 
