@@ -265,7 +265,8 @@ def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk
         return {"status": "skipped", "reason": "transitions disabled"}
     name, rest = _rest_posture(robot, opt.rest_posture)
     if rest is None:
-        return {"status": "skipped", "reason": f"robot '{robot.name}' has no posture and no rest_posture given"}
+        return {"status": "skipped",
+                "reason": f"robot '{robot.name}' has no posture and no rest_posture given"}
     limits = KinematicLimits.from_robot(robot, velocity_fraction=opt.transition_velocity_fraction,
                                         accel_time=opt.transition_accel_time,
                                         jerk_time=opt.transition_jerk_time)

@@ -138,8 +138,10 @@ def transition(robot, from_state, to_state, limits: KinematicLimits | dict | Non
     base = {"rate": float(rate), "joint_names": list(robot.joint_names),
             "limits": limits.as_dict(robot.joint_names)}
     inp = InputParameter(n)
-    inp.current_position, inp.current_velocity, inp.current_acceleration = q0.tolist(), v0.tolist(), a0.tolist()
-    inp.target_position, inp.target_velocity, inp.target_acceleration = q1.tolist(), v1.tolist(), a1.tolist()
+    inp.current_position, inp.current_velocity = q0.tolist(), v0.tolist()
+    inp.current_acceleration = a0.tolist()
+    inp.target_position, inp.target_velocity = q1.tolist(), v1.tolist()
+    inp.target_acceleration = a1.tolist()
     inp.max_velocity = limits.v_max.tolist()
     inp.max_acceleration = limits.a_max.tolist()
     inp.max_jerk = limits.j_max.tolist()

@@ -81,14 +81,15 @@ def _set_ratios(X: np.ndarray) -> np.ndarray:
     return np.where(np.isnan(hi) | np.isnan(lo), np.inf, r)
 
 
-def _set_report(X: np.ndarray, gridpoints: np.ndarray, tol: float) -> dict:
+def _set_report(X: np.ndarray, times: np.ndarray, tol: float) -> dict:
+    """Worst ratio of sd = 1 to toppra's intervals X (N+1, 2); `times`: the gridpoints' reference times."""
     r = _set_ratios(X)
     i = int(np.argmax(r))
     bad = np.isnan(X).any(axis=1)
     return {
         "ok": bool(r[i] <= 1.0 + tol),
         "worst_ratio": float(r[i]),
-        "time": float(gridpoints[i]),
+        "time": float(times[i]),
         "gridpoint": i,
         "bound": "lower" if np.sqrt(max(X[i, 0], 0.0)) > 1.0 / np.sqrt(max(X[i, 1], 1e-300)) else "upper",
         "outside_gridpoints": int(np.sum(r > 1.0 + tol)),
@@ -220,6 +221,7 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
     path = path_of(reference)
     idx = _gridpoint_indices(len(reference.t), max_gridpoints)
     gridpoints = path.s[idx]
+    times = reference.t[idx]
     act = robot.actuators
     placement = support_placement(robot, reference, 0, support) if robot.floating_base else None
 
@@ -285,7 +287,8 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
             cons = tc.JointTorqueConstraint(memo, tlim, fs,
                                             discretization_scheme=tc.DiscretizationType.Interpolation)
             how = ("Pinocchio RNEA" if not robot.floating_base else
-                   f"Pinocchio, base from support '{support}' held at rest, support wrench from the base rows")
+                   f"Pinocchio, base from support '{support}' held at rest, "
+                   "support wrench from the base rows")
         families["torque"] = [cons]
         described["torque"] = {"source": "u_max" if torque_limits is None else "parameter",
                                "limits": dict(zip(robot.joint_names, tlim[:, 1].tolist())),
@@ -300,12 +303,12 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
     fam_reports = {}
     for name, cons in families.items():
         X = instance(cons).compute_feasible_sets()
-        fam_reports[name] = _set_report(X, gridpoints, tol)
+        fam_reports[name] = _set_report(X, times, tol)
 
     everything = [c for cons in families.values() for c in cons]
     inst = instance(everything)
     X = inst.compute_feasible_sets()
-    feasible = _set_report(X, gridpoints, tol)
+    feasible = _set_report(X, times, tol)
 
     rest_start = bool(np.max(np.abs(reference.qd[0])) <= rest_tol)
     rest_end = bool(np.max(np.abs(reference.qd[-1])) <= rest_tol)
@@ -313,7 +316,7 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
     sd_end_free = float(min(np.sqrt(max(x_end_max, 0.0)), sd_cap))
     end_set = (0.0, sd_end_free) if rest_end else (1.0, 1.0)
     K = inst.compute_controllable_sets(*end_set)
-    controllable = _set_report(K, gridpoints, tol)
+    controllable = _set_report(K, times, tol)
 
     timeopt = _time_optimal(inst, X, path, gridpoints, rest_start, rest_end, sd_cap)
     timeopt["optimized_duration"] = reference.duration
