@@ -29,7 +29,7 @@ def camera(scene_points: np.ndarray):
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre = 0.5 * (lo + hi)
     size = max(float(np.max(hi - lo)), 0.3)
-    return centre, centre + size * np.array([1.3, -1.6, 0.6])
+    return centre, centre + size * np.array([1.5, -1.9, 0.5])
 
 
 def _grid(name: str, views: list):
@@ -39,25 +39,38 @@ def _grid(name: str, views: list):
     return rrb.Grid(*views, grid_columns=columns, name=name)
 
 
-def _series_view(name: str, contents: list[str], unit: str = ""):
+def _series_view(name: str, contents: list[str], unit: str = "", legend: bool = True):
     import rerun.blueprint as rrb
 
     title = f"{name} [{unit}]" if unit else name
     return rrb.TimeSeriesView(origin="/", contents=contents, name=title,
-                              plot_legend=rrb.PlotLegend(visible=True))
+                              plot_legend=rrb.PlotLegend(visible=legend))
 
 
-def build_blueprint(series: list[CaseSeries], robot, scene_points: np.ndarray):
+def ground_height(series: list[CaseSeries]) -> float | None:
+    """Height [m] of the lowest sole at the start, where the 3D grid is drawn (None: no soles)."""
+    z = [float(np.min(sole[0, :, 2])) for s in series for sole in s.soles.values()]
+    return min(z) if z else None
+
+
+def build_blueprint(series: list[CaseSeries], robot, scene_points: np.ndarray, *,
+                    active_tab: int | str = 0):
     """The Blueprint for `series` (one 3D view per case, tabs of time series, study text)."""
     import rerun.blueprint as rrb
+    from rerun.encodings import Plane3D
 
     slugs = [s.slug for s in series]
     units = joint_units(robot)
     joints = list(series[0].joint_names)
     target, eye = camera(scene_points)
+    ground = ground_height(series)
+    grid = rrb.LineGrid3D(visible=True, spacing=0.5,
+                          plane=Plane3D(normal=[0.0, 0.0, 1.0], distance=ground)) \
+        if ground is not None else None
     views3d = [rrb.Spatial3DView(
         origin=paths.world(s.slug), name=f"{s.label}: robot, support polygon, ZMP",
-        eye_controls=rrb.EyeControls3D(position=eye, look_target=target, eye_up=[0.0, 0.0, 1.0]))
+        eye_controls=rrb.EyeControls3D(position=eye, look_target=target, eye_up=[0.0, 0.0, 1.0]),
+        line_grid=grid)
         for s in series]
     three_d = views3d[0] if len(views3d) == 1 else rrb.Horizontal(*views3d)
     left = rrb.Vertical(three_d, rrb.TextDocumentView(origin=paths.STUDY, name="study and figures"),
@@ -65,7 +78,9 @@ def build_blueprint(series: list[CaseSeries], robot, scene_points: np.ndarray):
 
     def per_joint(kind, extra=lambda j: [], unit_key="q"):
         fn = {"q": paths.q, "tau": paths.tau, "power": paths.power}[kind]
-        return [_series_view(j, [fn(s, j) for s in slugs] + extra(j), units[i][unit_key])
+        # Small panels: no legend (case colours are named in the study text and the overview).
+        return [_series_view(j, [fn(s, j) for s in slugs] + extra(j), units[i][unit_key],
+                             legend=False)
                 for i, j in enumerate(joints)]
 
     angles = per_joint("q", lambda j: [paths.q_limit(j, "lower"), paths.q_limit(j, "upper")])
@@ -107,8 +122,8 @@ def build_blueprint(series: list[CaseSeries], robot, scene_points: np.ndarray):
     if contacts:
         tabs.append(_grid("contacts", contacts))
     tabs.append(_grid("limit ratios", ratios))
-    right = rrb.Tabs(*tabs, active_tab=0)
+    right = rrb.Tabs(*tabs, active_tab=active_tab)
     return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[2, 3]),
                          rrb.BlueprintPanel(state="collapsed"),
                          rrb.SelectionPanel(state="collapsed"),
-                         rrb.TimePanel(state="expanded"))
+                         rrb.TimePanel(state="collapsed"))

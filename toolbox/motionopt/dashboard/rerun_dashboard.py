@@ -19,7 +19,7 @@ from ..atomic import atomic_path
 from ..errors import UserError
 from . import paths
 from .blueprint import build_blueprint
-from .robot3d import load_visual, shape_poses
+from .robot3d import body_positions, load_visual, shape_poses
 from .series import (ENERGY_LABELS, ENERGY_TERMS, RATIO_KINDS, Case, CaseSeries, as_cases,
                      case_color, compute_all)
 from .text import summary_markdown
@@ -180,10 +180,12 @@ def _log_limits(log: _Logger, series: list[CaseSeries], robot):
     log.scalars(paths.RATIO_ONE, ends, np.ones(2), color=GREY, name="limit (ratio 1)", width=1.0)
 
 
-def _scene_points(series: list[CaseSeries], robot) -> np.ndarray:
+def _scene_points(cases: list[Case], series: list[CaseSeries], robot) -> np.ndarray:
+    """Points the 3D camera should see: bodies at start and end, CoM, ZMP and soles."""
     pts = [s.com for s in series] + [s.zmp for s in series]
-    for s in series:
-        pts += [c.corners.reshape(-1, 3) for c in s.contacts.values()]
+    for c, s in zip(cases, series):
+        pts += [sole.reshape(-1, 3) for sole in s.soles.values()]
+        pts.append(body_positions(robot, c.reference, samples=(0, len(s.t) - 1)))
     return np.concatenate(pts) if pts else np.zeros((0, 3))
 
 
@@ -195,7 +197,8 @@ class Comparison:
         self.robot = robot
         self.series = compute_all(self.cases, robot)
         self.visual = load_visual(robot) if with_robot else None
-        self.blueprint = build_blueprint(self.series, robot, _scene_points(self.series, robot))
+        self.blueprint = build_blueprint(self.series, robot,
+                                         _scene_points(self.cases, self.series, robot))
 
     @property
     def name(self) -> str:

@@ -172,3 +172,20 @@ def shape_poses(robot: RobotModel, visual: RobotVisual, ref: Reference) -> np.nd
         for s, shape in enumerate(visual.shapes):
             out[s, k] = pin.SE3ToXYZQUAT(gdata.oMg[shape.index])
     return out
+
+
+def body_positions(robot: RobotModel, ref: Reference, samples=(0,)) -> np.ndarray:
+    """(len(samples) * n_bodies, 3) world positions of every joint frame at the given samples.
+
+    A cheap outline of where the robot is (used to aim the 3D camera).
+    """
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData()
+    qs = configurations(robot, ref)
+    out = []
+    for k in samples:
+        pin.forwardKinematics(model, data, qs[k])
+        out += [np.array(M.translation) for M in data.oMi]
+    return np.array(out)

@@ -449,5 +449,12 @@ CASE_COLORS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (14
                (140, 86, 75), (227, 119, 194), (23, 190, 207))
 
 
+COLOR_NAMES = ("blue", "orange", "green", "red", "purple", "brown", "pink", "cyan")
+
+
 def case_color(index: int) -> tuple[int, int, int]:
     return CASE_COLORS[index % len(CASE_COLORS)]
+
+
+def case_color_name(index: int) -> str:
+    return COLOR_NAMES[index % len(COLOR_NAMES)]

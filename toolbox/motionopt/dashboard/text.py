@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 
-from .series import CaseSeries, format_value
+from .series import CaseSeries, case_color_name, format_value
 
 DEFINITIONS = """\
 - u is the actuator torque including friction; k = u_max / qd_max.
@@ -78,9 +78,11 @@ def key_value_table(title: str, dicts: list[dict], labels: list[str]) -> str:
 
 
 def cases_table(series: list[CaseSeries], sources: list[str | None]) -> str:
-    rows = [[s.label, s.slug, src or "(in memory)", format_value(s.t[-1] - s.t[0]), len(s.t)]
-            for s, src in zip(series, sources)]
-    return table(["case", "entity / file name", "source", "duration [s]", "samples"], rows)
+    rows = [[s.label, case_color_name(i), s.slug, src or "(in memory)",
+             format_value(s.t[-1] - s.t[0]), len(s.t)]
+            for i, (s, src) in enumerate(zip(series, sources))]
+    return table(["case", "colour", "entity / file name", "source", "duration [s]", "samples"],
+                 rows)
 
 
 def summary_markdown(series: list[CaseSeries], robot, sources: list[str | None],
