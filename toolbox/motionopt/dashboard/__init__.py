@@ -13,11 +13,11 @@ __all__ = ["Case", "CaseSeries", "Figure", "compute_series", "load_case", "write
            "write_report"]
 
 
-def write_dashboard(cases, robot, path, summaries=None):
+def write_dashboard(cases, robot, path, summaries=None, **options):
     """Write a rerun `.rrd` comparing `cases` (see `rerun_dashboard.write_dashboard`)."""
     from .rerun_dashboard import write_dashboard as _write
 
-    return _write(cases, robot, path, summaries=summaries)
+    return _write(cases, robot, path, summaries=summaries, **options)
 
 
 def write_report(cases, robot, out_dir, summaries=None):
