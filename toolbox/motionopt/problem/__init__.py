@@ -1,0 +1,1 @@
+"""The symbolic optimisation problem: decision-variable layout, per-point functions, named terms, NLP."""

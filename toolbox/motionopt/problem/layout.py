@@ -1,0 +1,154 @@
+"""Decision variables of the direct method and their linear map to spline coefficients.
+
+Joint coefficients C (n_coef, n_joints) are tied or fixed where the study says so: rest at the ends
+(the first/last min(degree, rest_order) + 1 coefficients equal, so the first `rest_order`
+derivatives vanish: 1 = zero velocity, 2 = zero velocity and acceleration), a given
+initial or final posture (constants), a final posture equal to the initial one (tied), joints held
+fixed (all constants). What remains free, plus the wrench coefficients of the extra contacts and the
+final time when free, is the NLP vector x. Every per-point quantity is then linear in x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Layout:
+    """x -> coefficients. vec(C) = P @ x[:n_free] + c0 (column-major over joints is NOT used:
+    entry (i, j) of C is at index i * n_joints + j)."""
+
+    n_coef: int
+    n_joints: int
+    P: np.ndarray          # (n_coef * n_joints, n_joint_vars) selection (0/1) matrix
+    c0: np.ndarray         # (n_coef * n_joints,) constants
+    n_joint_vars: int
+    wrench_contacts: tuple[str, ...]
+    n_wrench_coef: int
+    free_time: bool
+    var_names: tuple[str, ...]
+
+    @property
+    def n_wrench_vars(self) -> int:
+        return 6 * self.n_wrench_coef * len(self.wrench_contacts)
+
+    @property
+    def n_x(self) -> int:
+        return self.n_joint_vars + self.n_wrench_vars + (1 if self.free_time else 0)
+
+    @property
+    def time_index(self) -> int | None:
+        return self.n_x - 1 if self.free_time else None
+
+    def wrench_slice(self, k: int) -> slice:
+        start = self.n_joint_vars + 6 * self.n_wrench_coef * k
+        return slice(start, start + 6 * self.n_wrench_coef)
+
+    def joint_coefficients(self, x: np.ndarray) -> np.ndarray:
+        """(n_coef, n_joints) numeric coefficients from x."""
+        return (self.P @ x[: self.n_joint_vars] + self.c0).reshape(self.n_coef, self.n_joints)
+
+    def wrench_coefficients(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        """contact -> (n_wrench_coef, 6) numeric coefficients from x."""
+        return {c: x[self.wrench_slice(k)].reshape(self.n_wrench_coef, 6)
+                for k, c in enumerate(self.wrench_contacts)}
+
+    def x_from(self, C: np.ndarray, wrenches: dict[str, np.ndarray] | None = None,
+               T: float | None = None) -> np.ndarray:
+        """Decision vector closest (least squares) to the given coefficients (initial guesses)."""
+        x = np.zeros(self.n_x)
+        rhs = C.reshape(-1) - self.c0
+        counts = self.P.sum(axis=0)
+        x[: self.n_joint_vars] = (self.P.T @ rhs) / np.maximum(counts, 1)
+        for k, c in enumerate(self.wrench_contacts):
+            if wrenches and c in wrenches:
+                x[self.wrench_slice(k)] = np.asarray(wrenches[c]).reshape(-1)
+        if self.free_time:
+            x[-1] = T
+        return x
+
+
+def build_layout(
+    n_coef: int,
+    degree: int,
+    joint_names: tuple[str, ...],
+    *,
+    initial: np.ndarray | None,
+    final: np.ndarray | str | None,
+    rest_start: bool,
+    rest_end: bool,
+    fixed: dict[int, float],
+    wrench_contacts: tuple[str, ...] = (),
+    n_wrench_coef: int = 0,
+    free_time: bool = False,
+    rest_order: int = 2,
+) -> Layout:
+    """Tie and fix coefficients.
+
+    initial: joint values held fixed at s = 0, or None when the initial posture is optimised.
+    final: joint values held at s = 1, "initial" to end where it started, or None (free).
+    fixed: joint index -> value held for the whole motion.
+    """
+    n_j = len(joint_names)
+    n_tie = min(degree, rest_order) + 1
+    # Union-find over entries (i, j) -> representative; constants stored per representative.
+    parent = list(range(n_coef * n_j))
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    def tie(a, b):
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+
+    idx = lambda i, j: i * n_j + j  # noqa: E731
+    for j in range(n_j):
+        if rest_start:
+            for i in range(1, n_tie):
+                tie(idx(0, j), idx(i, j))
+        if rest_end:
+            for i in range(1, n_tie):
+                tie(idx(n_coef - 1, j), idx(n_coef - 1 - i, j))
+        if isinstance(final, str) and final == "initial":
+            tie(idx(0, j), idx(n_coef - 1, j))
+    const: dict[int, float] = {}
+
+    def fix(a, value):
+        r = find(a)
+        if r in const and abs(const[r] - value) > 1e-12:
+            raise ValueError("conflicting fixed values for tied coefficients")
+        const[r] = float(value)
+
+    for j in range(n_j):
+        if initial is not None:
+            fix(idx(0, j), initial[j])
+        if final is not None and not isinstance(final, str):
+            fix(idx(n_coef - 1, j), final[j])
+        if j in fixed:
+            for i in range(n_coef):
+                fix(idx(i, j), fixed[j])
+    reps = sorted({find(a) for a in range(n_coef * n_j)} - set(const))
+    col = {r: k for k, r in enumerate(reps)}
+    P = np.zeros((n_coef * n_j, len(reps)))
+    c0 = np.zeros(n_coef * n_j)
+    for a in range(n_coef * n_j):
+        r = find(a)
+        if r in const:
+            c0[a] = const[r]
+        else:
+            P[a, col[r]] = 1.0
+    names = [f"c[{r // n_j}]:{joint_names[r % n_j]}" for r in reps]
+    for c in wrench_contacts:
+        names += [f"w[{i}]:{c}:{comp}" for i in range(n_wrench_coef)
+                  for comp in ("fx", "fy", "fz", "mx", "my", "mz")]
+    if free_time:
+        names.append("T")
+    return Layout(n_coef=n_coef, n_joints=n_j, P=P, c0=c0, n_joint_vars=len(reps),
+                  wrench_contacts=tuple(wrench_contacts), n_wrench_coef=n_wrench_coef,
+                  free_time=free_time, var_names=tuple(names))

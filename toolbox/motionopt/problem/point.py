@@ -1,0 +1,170 @@
+"""Symbolic quantities at one time point, built lazily from the point input z.
+
+z = (q, q_s, q_ss, w_1..w_m, T): joint positions and their first and second derivatives with respect
+to normalised time s = t / T, the wrenches of the extra contacts, and the final time. Velocities are
+q_s / T and accelerations q_ss / T^2. Every quantity a criterion or constraint needs (torques,
+support wrench, frame placements and velocities, centre of mass) is computed here once per graph,
+so terms stay declarative.
+
+With `split_dynamics`, the joint torques before friction and the support wrench are free symbols
+(`y`) instead of expressions: the Gauss-Newton Hessian differentiates terms with respect to y and
+chains through the dynamics' Jacobian, never forming the dynamics' second derivatives.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from ..dynamics import rnea as dyn
+from ..dynamics.tree import KinematicTree
+from .setup import MotionSetup
+
+
+def tree_of(robot) -> KinematicTree:
+    """KinematicTree cached on the pinocchio model object (robot values are immutable)."""
+    cache = _TREES.get(id(robot.model))
+    if cache is None or cache[0] is not robot.model:
+        cache = (robot.model, KinematicTree.from_model(robot.model))
+        _TREES[id(robot.model)] = cache
+    return cache[1]
+
+
+_TREES: dict = {}
+
+
+def _se3(placement):
+    return (placement.rotation.tolist(), placement.translation.tolist())
+
+
+class PointSymbols:
+    """Lazily built SX quantities at one point. `z` and `p` are the inputs of the point function:
+    p = (c_r, friction_scale) so friction continuation never rebuilds or recompiles anything."""
+
+    def __init__(self, setup: MotionSetup, split_dynamics: bool = False):
+        self.setup = setup
+        self.robot = setup.robot
+        self.tree = tree_of(self.robot)
+        n = self.robot.n_joints
+        self.n = n
+        self.q = ca.SX.sym("q", n)
+        self.q_s = ca.SX.sym("q_s", n)
+        self.q_ss = ca.SX.sym("q_ss", n)
+        self.w = {c: ca.SX.sym(f"w_{c}", 6) for c in setup.extra_contacts}
+        self.T = ca.SX.sym("T")
+        self.c_r = ca.SX.sym("c_r")
+        self.friction_scale = ca.SX.sym("friction_scale")
+        self.z = ca.vertcat(self.q, self.q_s, self.q_ss, *self.w.values(), self.T)
+        self.p = ca.vertcat(self.c_r, self.friction_scale)
+        self.split = split_dynamics
+        n_y = n + (6 if self.floating else 0)
+        self.y = ca.SX.sym("y", n_y) if split_dynamics else None
+
+    # ---- layout of z -------------------------------------------------------------------------
+    @property
+    def floating(self) -> bool:
+        return self.robot.floating_base
+
+    @property
+    def n_z(self) -> int:
+        return self.z.numel()
+
+    @cached_property
+    def qd(self):
+        return self.q_s / self.T
+
+    @cached_property
+    def qdd(self):
+        return self.q_ss / self.T ** 2
+
+    # ---- base and dynamics ---------------------------------------------------------------------
+    @cached_property
+    def base(self):
+        """(base_M, base_v, base_a, bMf): the free-flyer state that holds the support still."""
+        if not self.floating:
+            return None, None, None, None
+        fid = self.robot.contacts[self.setup.support].frame_id
+        return dyn.support_base_state(self.tree, fid, _se3(self.setup.support_placement),
+                                      self.q, self.qd, self.qdd, with_frame_in_base=True)
+
+    def _fext(self):
+        return {self.robot.contacts[c].frame_id: w for c, w in self.w.items()}
+
+    @cached_property
+    def dynamics(self):
+        """(tau_m (n,), support wrench (6,) or None): eq. 3 with the support wrench from the base rows."""
+        base_M, base_v, base_a, bMf = self.base
+        tau = dyn.rnea_from_base(self.tree, base_M, base_v, base_a, self.q, self.qd, self.qdd,
+                                 fext=self._fext() or None)
+        if not self.floating:
+            return tau, None
+        fid = self.robot.contacts[self.setup.support].frame_id
+        f_s = dyn.support_wrench(self.tree, fid, bMf, tau[:6])
+        q_full = ca.vertcat(ca.DM.zeros(7), self.q)
+        jt = dyn.frame_jacobian_transpose_times(self.tree, q_full, fid, f_s)
+        return tau[6:] - jt[6:], f_s
+
+    @cached_property
+    def y_expr(self):
+        """The dynamics outputs as expressions of z (what `y` stands for when split)."""
+        tau_m, f_s = self.dynamics
+        return tau_m if f_s is None else ca.vertcat(tau_m, f_s)
+
+    @property
+    def tau_m(self):
+        """Joint torques of the rigid-body dynamics (before friction), (n,)."""
+        if self.split:
+            return self.y[: self.n]
+        return self.dynamics[0]
+
+    @property
+    def support_wrench(self):
+        if not self.floating:
+            return None
+        if self.split:
+            return self.y[self.n:]
+        return self.dynamics[1]
+
+    @cached_property
+    def friction(self):
+        act = self.robot.actuators
+        return self.friction_scale * (2.0 * ca.DM(act.u_d) / np.pi * ca.atan(self.c_r * self.qd)
+                                      + ca.DM(act.u_v) * self.qd)
+
+    @cached_property
+    def u(self):
+        """Actuator torque u = u_m + friction (eq. 4), (n,)."""
+        return self.tau_m + self.friction
+
+    def wrench(self, contact: str):
+        """Ground-on-robot wrench of a contact, in its frame (6,)."""
+        if contact == self.setup.support:
+            return self.support_wrench
+        return self.w[contact]
+
+    # ---- kinematics ------------------------------------------------------------------------------
+    def frame_placement(self, frame_id: int):
+        """World (R 3x3 SX, p 3 SX) of a frame."""
+        key = ("M", frame_id)
+        if key not in self._memo:
+            self._memo[key] = dyn.frame_placement_from_base(self.tree, self.base[0], self.q, frame_id)
+        return self._memo[key]
+
+    def frame_velocity_world(self, frame_id: int):
+        """Twist (6,) of a frame in world-aligned axes: linear velocity of its origin first."""
+        key = ("V", frame_id)
+        if key not in self._memo:
+            self._memo[key] = dyn.frame_velocity_from_base(
+                self.tree, self.base[0], self.base[1], self.q, self.qd, frame_id,
+                reference="world_aligned")
+        return self._memo[key]
+
+    @cached_property
+    def com(self):
+        return dyn.center_of_mass_from_base(self.tree, self.base[0], self.q)
+
+    @cached_property
+    def _memo(self) -> dict:
+        return {}

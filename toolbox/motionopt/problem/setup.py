@@ -1,0 +1,50 @@
+"""The physical setup of one motion: robot (with carried masses), contacts, friction, world frame.
+
+Resolved once from the study and the robot; everything symbolic or numeric downstream reads it.
+The world frame is where the initial posture puts the robot with its support contact on the
+ground: the support frame's placement is the fixed `support_placement`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.robot import RobotModel
+
+
+@dataclass(frozen=True)
+class MotionSetup:
+    """robot: the (mass-augmented) RobotModel. support: the contact the base follows from (None for
+    a fixed base). extra_contacts: further contacts fixed to the ground, with B-spline wrenches and
+    closure constraints. support_placement / contact_placements: their fixed world placements
+    (pinocchio.SE3). friction / c_r: joint friction of eq. 4."""
+
+    robot: RobotModel
+    support: str | None
+    extra_contacts: tuple[str, ...]
+    support_placement: object
+    contact_placements: dict
+    friction: bool
+    c_r: float
+
+    @property
+    def contacts(self) -> tuple[str, ...]:
+        return ((self.support,) if self.support else ()) + self.extra_contacts
+
+
+def world_placements(robot: RobotModel, posture_q: np.ndarray, contacts: tuple[str, ...]):
+    """World placements of the contact frames at a full configuration, shifted so the first contact
+    sits on z = 0 (its sole surface) with the posture's heading."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, posture_q)
+    out = {c: data.oMf[robot.contacts[c].frame_id].copy() for c in contacts}
+    if contacts:
+        first = robot.contacts[contacts[0]]
+        ground = out[contacts[0]].translation[2] - first.sole.z_surf
+        for c in out:
+            out[c].translation = out[c].translation - np.array([0.0, 0.0, ground])
+    return out

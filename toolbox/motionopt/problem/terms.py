@@ -1,0 +1,381 @@
+"""Criteria and constraint families as named terms, looked up by the study's `type` in registries.
+
+Each builder reads its plain-dict spec (the resolved study) and the problem context and returns
+declarative pieces: integrands (criteria, integrated by the trapezoidal rule), per-point constraint
+blocks evaluated at every constraint point or at given instants, and linear constraints on the
+spline coefficients. The result report lists every term under the same name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from ..errors import FieldError
+
+INF = np.inf
+
+
+@dataclass(frozen=True)
+class Integrand:
+    """Criterion term: weight * integral of expr dt (per_time) or ds."""
+
+    name: str
+    expr: Callable  # PointSymbols -> SX scalar
+    weight: float
+    per_time: bool = True
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """Criterion term evaluated once: weight * expr(PointSymbols at s) (e.g. minus a body speed)."""
+
+    name: str
+    s: float
+    expr: Callable
+    weight: float
+
+
+@dataclass(frozen=True)
+class TimeCost:
+    name: str
+    weight: float
+
+
+@dataclass(frozen=True)
+class Block:
+    """Constraint rows lb <= expr(point) <= ub at every constraint point (`at` None) or at instants.
+
+    `limit` is the magnitude used to express violations relative to the limit (dense check)."""
+
+    name: str
+    family: str
+    expr: Callable
+    lb: np.ndarray
+    ub: np.ndarray
+    limit: np.ndarray
+    at: tuple[float, ...] | None = None
+    labels: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class CoefficientBounds:
+    """Convex-hull limits on the coefficients of q (order 0) or of its s-derivative (order 1,
+    scaled by the final time: |q_s| <= qd_max T)."""
+
+    name: str
+    family: str
+    order: int
+    lower: np.ndarray  # (n_joints,) per joint limits (already including margins)
+    upper: np.ndarray
+
+
+@dataclass
+class Terms:
+    integrands: list = field(default_factory=list)
+    endpoints: list = field(default_factory=list)
+    time_costs: list = field(default_factory=list)
+    blocks: list = field(default_factory=list)
+    coefficient_bounds: list = field(default_factory=list)
+
+
+CRITERIA: dict[str, Callable] = {}
+CONSTRAINTS: dict[str, Callable] = {}
+
+
+def criterion(kind: str):
+    def register(fn):
+        CRITERIA[kind] = fn
+        return fn
+    return register
+
+
+def constraint(kind: str):
+    def register(fn):
+        CONSTRAINTS[kind] = fn
+        return fn
+    return register
+
+
+def _name(spec: dict) -> str:
+    return spec.get("name") or spec["type"]
+
+
+def _vec3(spec: dict, key: str, path: tuple) -> np.ndarray:
+    v = np.asarray(spec[key], dtype=float)
+    if v.shape != (3,):
+        raise FieldError(path + (key,), "expected a list of 3 numbers")
+    return v
+
+
+def _instants(spec: dict, path: tuple) -> tuple[float, ...]:
+    at = spec.get("at", 0.0)
+    values = tuple(float(a) for a in (at if isinstance(at, (list, tuple)) else [at]))
+    for a in values:
+        if not 0.0 <= a <= 1.0:
+            raise FieldError(path + ("at",), f"instant {a:g} outside [0, 1] (fraction of the duration)")
+    return values
+
+
+# ---------------------------------------------------------------------------------------------
+# Criteria
+
+@criterion("energy")
+def _energy(spec, ctx, path, terms: Terms):
+    """Eq. 5: sum R u^2 / K^2 + u qd; 'positive' counts no regenerated power (smooth max(0, .))."""
+    act = ctx.robot.actuators
+    R_over_K2 = ca.DM(act.R / act.K_em ** 2)
+    power = spec.get("power", "signed")
+    eps = float(spec.get("positive_smoothing", 1.0))
+
+    def integrand(pt):
+        joule = ca.dot(R_over_K2, pt.u ** 2)
+        mech = pt.u * pt.qd
+        if power == "positive":
+            mech = 0.5 * (mech + ca.sqrt(mech ** 2 + eps ** 2))
+        return joule + ca.sum1(mech)
+
+    terms.integrands.append(Integrand(_name(spec), integrand, float(spec.get("weight", 1.0))))
+
+
+@criterion("time")
+def _time(spec, ctx, path, terms):
+    terms.time_costs.append(TimeCost(_name(spec), float(spec.get("weight", 1.0))))
+
+
+@criterion("body_speed")
+def _body_speed(spec, ctx, path, terms):
+    """Maximise the speed of a body along a direction at an instant (a negative cost)."""
+    fid = ctx.frame(spec["frame"], path + ("frame",))
+    n = _vec3(spec, "direction", path)
+    n = n / np.linalg.norm(n)
+    for s in _instants(spec, path):
+        terms.endpoints.append(Endpoint(_name(spec), s, lambda pt, fid=fid, n=n:
+                                        -ca.dot(ca.DM(n), pt.frame_velocity_world(fid)[:3]),
+                                        float(spec.get("weight", 1.0))))
+
+
+@criterion("regularization")
+def _regularization(spec, ctx, path, terms):
+    """Small smoothness term: integral of |q_ss|^2 ds (scale-free in time)."""
+    terms.integrands.append(Integrand(_name(spec), lambda pt: ca.sumsqr(pt.q_ss),
+                                      float(spec.get("weight", 1e-6)), per_time=False))
+
+
+# ---------------------------------------------------------------------------------------------
+# Constraints: physical limits
+
+@constraint("joint_limits")
+def _joint_limits(spec, ctx, path, terms):
+    robot = ctx.robot
+    lo, hi = robot.lower.copy(), robot.upper.copy()
+    margin = float(spec.get("margin", 0.0))
+    lo, hi = lo + margin, hi - margin
+    for jname, bounds in (spec.get("overrides") or {}).items():
+        j = ctx.joint(jname, path + ("overrides", jname))
+        if bounds[0] is not None:
+            lo[j] = max(lo[j], float(bounds[0]))
+        if bounds[1] is not None:
+            hi[j] = min(hi[j], float(bounds[1]))
+    bad = np.flatnonzero(lo > hi)
+    if bad.size:
+        j = bad[0]
+        raise FieldError(path, f"impossible limits for joint '{robot.joint_names[j]}': "
+                         f"lower {lo[j]:g} > upper {hi[j]:g}")
+    limit = np.maximum(np.abs(lo), np.abs(hi))
+    limit = np.where(limit > 0, limit, 1.0)
+    if ctx.convex_hull:
+        terms.coefficient_bounds.append(CoefficientBounds(_name(spec), "joint_limits", 0, lo, hi))
+    else:
+        terms.blocks.append(Block(_name(spec), "joint_limits", lambda pt: pt.q, lo, hi, limit,
+                                  labels=robot.joint_names))
+    ctx.joint_bounds = (lo, hi)
+
+
+@constraint("speed_limits")
+def _speed_limits(spec, ctx, path, terms):
+    qd_max = ctx.robot.actuators.qd_max * float(spec.get("scale", 1.0))
+    if ctx.convex_hull:
+        terms.coefficient_bounds.append(CoefficientBounds(_name(spec), "speed_limits", 1, -qd_max, qd_max))
+    else:
+        terms.blocks.append(Block(_name(spec), "speed_limits", lambda pt: pt.qd, -qd_max, qd_max,
+                                  qd_max, labels=ctx.robot.joint_names))
+
+
+@constraint("voltage_limits")
+def _voltage_limits(spec, ctx, path, terms):
+    """Torque-speed line of a DC motor: -u_max <= u + u_max/qd_max qd <= u_max."""
+    act = ctx.robot.actuators
+    scale = float(spec.get("scale", 1.0))
+    u_max = act.u_max * scale
+    slope = ca.DM(act.u_max / act.qd_max)
+    terms.blocks.append(Block(_name(spec), "voltage_limits", lambda pt: pt.u + slope * pt.qd,
+                              -u_max, u_max, u_max, labels=ctx.robot.joint_names))
+
+
+@constraint("torque_limits")
+def _torque_limits(spec, ctx, path, terms):
+    u_max = ctx.robot.actuators.u_max * float(spec.get("scale", 1.0))
+    terms.blocks.append(Block(_name(spec), "torque_limits", lambda pt: pt.u, -u_max, u_max, u_max,
+                              labels=ctx.robot.joint_names))
+
+
+@constraint("contact_stability")
+def _contact_stability(spec, ctx, path, terms):
+    """Eq. 6 per contact: friction cone (squared form), no take-off (fz >= fz_min), CoP in the sole."""
+    names = spec.get("contacts") or list(ctx.setup.contacts)
+    fz_min = float(spec.get("fz_min", 1.0))
+    weight = ctx.robot.total_mass * 9.81
+    for k, cname in enumerate(names):
+        if cname not in ctx.setup.contacts:
+            raise FieldError(path + ("contacts", k), f"'{cname}' is not a contact of this motion "
+                             f"(motion.contacts: {', '.join(ctx.setup.contacts)})")
+        contact = ctx.robot.contacts[cname]
+        mu = float(spec.get("mu") or contact.mu)
+        sole = contact.sole
+
+        def rows(pt, c=cname, mu=mu, sole=sole):
+            f = pt.wrench(c)
+            fx, fy, fz, mx, my = f[0], f[1], f[2], f[3], f[4]
+            z = sole.z_surf
+            # CoP: px = -(my + z fx)/fz in [-x_neg, x_pos]; py = (mx - z fy)/fz in [-y_neg, y_pos]
+            return ca.vertcat(
+                (fx ** 2 + fy ** 2) / weight - mu ** 2 * fz ** 2 / weight,
+                fz,
+                -(my + z * fx) - sole.x_pos * fz,
+                (my + z * fx) - sole.x_neg * fz,
+                (mx - z * fy) - sole.y_pos * fz,
+                -(mx - z * fy) - sole.y_neg * fz,
+            )
+
+        lb = np.array([-INF, fz_min, -INF, -INF, -INF, -INF])
+        ub = np.array([0.0, INF, 0.0, 0.0, 0.0, 0.0])
+        limit = np.array([weight, weight, weight * 0.1, weight * 0.1, weight * 0.1, weight * 0.1])
+        terms.blocks.append(Block(f"{_name(spec)}:{cname}", "contact_stability", rows, lb, ub, limit,
+                                  labels=("friction_cone", "no_take_off", "cop_x_pos", "cop_x_neg",
+                                          "cop_y_pos", "cop_y_neg")))
+
+
+# ---------------------------------------------------------------------------------------------
+# Constraints on bodies
+
+def _target_position(spec, ctx, path, fid, key="position"):
+    value = spec.get(key, "initial")
+    if isinstance(value, str):
+        if value not in ("initial", "final"):
+            raise FieldError(path + (key,), f"expected [x, y, z], 'initial' or 'final', got '{value}'")
+        return ctx.reference_frame_placement(fid, value).translation
+    return _vec3(spec, key, path)
+
+
+@constraint("body_position")
+def _body_position(spec, ctx, path, terms):
+    fid = ctx.frame(spec["frame"], path + ("frame",))
+    target = _target_position(spec, ctx, path, fid)
+    axes = spec.get("axes", "xyz")
+    idx = ["xyz".index(a) for a in axes]
+    sel = ca.DM(np.eye(3)[idx])
+    terms.blocks.append(Block(_name(spec), "body_position",
+                              lambda pt: ca.mtimes(sel, pt.frame_placement(fid)[1]),
+                              target[idx], target[idx], np.full(len(idx), 0.01),
+                              at=_instants(spec, path), labels=tuple(axes)))
+
+
+@constraint("half_plane")
+def _half_plane(spec, ctx, path, terms):
+    """n . p_frame <= n . point at all points (self-collision clearance, paper section 3.3)."""
+    fid = ctx.frame(spec["frame"], path + ("frame",))
+    n = _vec3(spec, "normal", path)
+    n = n / np.linalg.norm(n)
+    point = _vec3(spec, "point", path)
+    rel = spec.get("relative_to", "world")
+    if rel == "world":
+        expr = lambda pt: ca.dot(ca.DM(n), pt.frame_placement(fid)[1] - ca.DM(point))  # noqa: E731
+    else:
+        rid = ctx.frame(rel, path + ("relative_to",))
+
+        def expr(pt):
+            R, p = pt.frame_placement(rid)
+            local = ca.mtimes(R.T, pt.frame_placement(fid)[1] - p)
+            return ca.dot(ca.DM(n), local - ca.DM(point))
+    terms.blocks.append(Block(_name(spec), "half_plane", expr, np.array([-INF]), np.array([0.0]),
+                              np.array([0.01])))
+
+
+@constraint("body_velocity")
+def _body_velocity(spec, ctx, path, terms):
+    fid = ctx.frame(spec["frame"], path + ("frame",))
+    n = _vec3(spec, "direction", path)
+    n = n / np.linalg.norm(n)
+    vmin = float(spec.get("min", 0.0))
+    terms.blocks.append(Block(_name(spec), "body_velocity",
+                              lambda pt: ca.dot(ca.DM(n), pt.frame_velocity_world(fid)[:3]),
+                              np.array([vmin]), np.array([INF]), np.array([max(abs(vmin), 0.1)]),
+                              at=_instants(spec, path)))
+
+
+def rpy_matrix(rpy) -> np.ndarray:
+    import pinocchio as pin
+
+    return pin.rpy.rpyToMatrix(*[float(a) for a in rpy])
+
+
+@constraint("body_orientation")
+def _body_orientation(spec, ctx, path, terms):
+    """Eq. 7: the body axes projected on the target's planes give three zero angles (atan2 form,
+    so the solution is unique)."""
+    fid = ctx.frame(spec["frame"], path + ("frame",))
+    value = spec.get("orientation", "initial")
+    if isinstance(value, str):
+        if value not in ("initial", "final"):
+            raise FieldError(path + ("orientation",), "expected [roll, pitch, yaw], 'initial' or 'final'")
+        Rt = ctx.reference_frame_placement(fid, value).rotation
+    else:
+        if len(value) != 3:
+            raise FieldError(path + ("orientation",), "expected [roll, pitch, yaw] in rad")
+        Rt = rpy_matrix(value)
+
+    def expr(pt, Rt=ca.DM(Rt)):
+        Rr = ca.mtimes(Rt.T, pt.frame_placement(fid)[0])  # body axes u, v, w in the target frame
+        return ca.vertcat(ca.atan2(Rr[2, 0], Rr[0, 0]), ca.atan2(Rr[1, 0], Rr[0, 0]),
+                          ca.atan2(Rr[2, 1], Rr[1, 1]))
+
+    terms.blocks.append(Block(_name(spec), "body_orientation", expr, np.zeros(3), np.zeros(3),
+                              np.full(3, 0.01), at=_instants(spec, path),
+                              labels=("theta1", "theta2", "theta3")))
+
+
+@constraint("com_over_support")
+def _com_over_support(spec, ctx, path, terms):
+    """Static-posture helper: the centre of mass projects inside the support sole (first contact)."""
+    contact = ctx.robot.contacts[ctx.setup.contacts[0]]
+    sole = contact.sole
+    fid = contact.frame_id
+
+    def expr(pt):
+        R, p = pt.frame_placement(fid)
+        local = ca.mtimes(R.T, pt.com - p)
+        return local[:2]
+
+    terms.blocks.append(Block(_name(spec), "com_over_support", expr, np.array([-sole.x_neg, -sole.y_neg]),
+                              np.array([sole.x_pos, sole.y_pos]), np.array([0.01, 0.01])))
+
+
+def closure_blocks(ctx, terms: Terms):
+    """Extra contacts stay where they are: position and orientation equalities at every point."""
+    for cname in ctx.setup.extra_contacts:
+        fid = ctx.robot.contacts[cname].frame_id
+        M0 = ctx.setup.contact_placements[cname]
+
+        def expr(pt, fid=fid, R0=ca.DM(M0.rotation), p0=ca.DM(M0.translation)):
+            R, p = pt.frame_placement(fid)
+            E = ca.mtimes(R0.T, R)
+            return ca.vertcat(p - p0, 0.5 * (E[2, 1] - E[1, 2]), 0.5 * (E[0, 2] - E[2, 0]),
+                              0.5 * (E[1, 0] - E[0, 1]))
+
+        terms.blocks.append(Block(f"closure:{cname}", "contact_closure", expr, np.zeros(6), np.zeros(6),
+                                  np.array([1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3]),
+                                  labels=("x", "y", "z", "rx", "ry", "rz")))

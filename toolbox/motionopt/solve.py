@@ -1,0 +1,164 @@
+"""Solve a transcribed problem with IPOPT and report the outcome as data (status plus record).
+
+An infeasible or unconverged problem is a result, not an exception: the caller writes it down.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .problem.build import MotionProblem
+from .problem.nlp import Transcription
+from .solution import Solution
+
+_STATUS = {
+    "Solve_Succeeded": "converged",
+    "Solved_To_Acceptable_Level": "converged",
+    "Infeasible_Problem_Detected": "infeasible",
+    "Maximum_Iterations_Exceeded": "max_iterations",
+    "Maximum_WallTime_Exceeded": "timeout",
+    "Maximum_CpuTime_Exceeded": "timeout",
+}
+
+
+@dataclass
+class SolveOutcome:
+    status: str
+    solver_status: str
+    iterations: int
+    solve_seconds: float
+    build_seconds: float
+    criterion: float
+    x: np.ndarray
+    lam_g: np.ndarray
+    solution: Solution
+    timing: dict = field(default_factory=dict)
+    max_violation_points: float = 0.0
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+
+class _Progress(ca.Callback):
+    """IPOPT iteration callback: one line per `every` iterations (objective, constraint violation)."""
+
+    def __init__(self, n_x, n_g, lbg, ubg, stream, every=1, label=""):
+        ca.Callback.__init__(self)
+        self.n_x, self.n_g, self.lbg, self.ubg = n_x, n_g, lbg, ubg
+        self.stream, self.every, self.label, self.k = stream, every, label, 0
+        self.start = time.perf_counter()
+        self.construct("progress", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = ca.nlpsol_out(i)
+        if n == "f":
+            return ca.Sparsity.scalar()
+        if n in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.n_x)
+        if n in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.n_g)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, args):
+        if self.k % self.every == 0:
+            g = np.array(args[ca.nlpsol_out().index("g")]).ravel()
+            viol = float(np.max(np.concatenate([[0.0], self.lbg - g, g - self.ubg]))) if g.size else 0.0
+            f = float(args[ca.nlpsol_out().index("f")])
+            print(f"{self.label}iter {self.k:4d}  objective {f: .6e}  max violation {viol:.2e}  "
+                  f"{time.perf_counter() - self.start:6.1f} s", file=self.stream, flush=True)
+        self.k += 1
+        return [0]
+
+
+def default_guess(problem: MotionProblem) -> np.ndarray:
+    """Constant posture at the initial configuration; extra contacts share the weight."""
+    lay, robot = problem.layout, problem.robot
+    q0 = problem.initial_q[robot.q_index]
+    qf = problem.final_q[robot.q_index]
+    ramp = problem.spline.greville()[:, None]
+    C = q0[None, :] * (1 - ramp) + qf[None, :] * ramp
+    wrenches = {}
+    if lay.wrench_contacts:
+        share = robot.total_mass * 9.81 / (len(lay.wrench_contacts) + 1)
+        for c in lay.wrench_contacts:
+            W = np.zeros((lay.n_wrench_coef, 6))
+            W[:, 2] = share
+            wrenches[c] = W
+    return lay.x_from(C, wrenches, problem.duration)
+
+
+def solution_from_x(problem: MotionProblem, x: np.ndarray, s_con: np.ndarray) -> Solution:
+    lay = problem.layout
+    T = float(x[lay.time_index]) if lay.free_time else problem.duration
+    return Solution(joint_names=problem.robot.joint_names, degree=problem.spline.degree,
+                    coefficients=lay.joint_coefficients(x), T=T,
+                    wrench_coefficients=lay.wrench_coefficients(x), x=np.array(x), s_con=np.array(s_con))
+
+
+def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = None,
+          c_r: float | None = None, options: dict | None = None, cache: dict | None = None,
+          progress=None, time_limit: float | None = None, label: str = "") -> SolveOutcome:
+    """One IPOPT solve on the given constraint points. `options` is the study's `solver` section."""
+    opts = {"hessian": "gauss-newton", "tol": 1e-6, "max_iter": 500, "linear_solver": "mumps",
+            "print_level": 0, "compile": False, "options": {}}
+    opts.update(options or {})
+    t0 = time.perf_counter()
+    hessian = opts["hessian"]
+    tr = Transcription(problem, s_con, hessian="gauss-newton" if hessian == "limited-memory" else hessian,
+                       compile=bool(opts["compile"]), cache=cache)
+    ipopt = {"tol": float(opts["tol"]), "max_iter": int(opts["max_iter"]),
+             "linear_solver": opts["linear_solver"], "print_level": int(opts["print_level"]),
+             "sb": "yes", "mu_strategy": "adaptive"}
+    if time_limit:
+        ipopt["max_wall_time"] = float(time_limit)
+    ipopt.update(opts.get("options") or {})
+    nlp_opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+    if hessian == "limited-memory":
+        ipopt["hessian_approximation"] = "limited-memory"
+    else:
+        nlp_opts["hess_lag"] = tr.hessian_function()
+    if progress is not None:
+        cb = _Progress(tr.layout.n_x, tr.g.numel(), tr.lbg, tr.ubg, progress, label=label)
+        nlp_opts["iteration_callback"] = cb
+    solver = ca.nlpsol("motion", "ipopt", tr.nlp(), nlp_opts)
+    build = time.perf_counter() - t0
+    x0 = default_guess(problem) if x0 is None else np.asarray(x0, float)
+    x0 = np.clip(x0, tr.lbx, tr.ubx)
+    friction = 1.0 if problem.setup.friction else 0.0
+    p = [problem.setup.c_r if c_r is None else c_r, friction]
+    t1 = time.perf_counter()
+    res = solver(x0=x0, p=p, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
+    elapsed = time.perf_counter() - t1
+    stats = solver.stats()
+    solver_status = stats.get("return_status", "unknown")
+    x = np.array(res["x"]).ravel()
+    g = np.array(res["g"]).ravel()
+    viol = float(np.max(np.concatenate([[0.0], tr.lbg - g, g - tr.ubg]))) if g.size else 0.0
+    timing = {k: float(v) for k, v in stats.items() if k.startswith("t_wall_")}
+    return SolveOutcome(
+        status=_STATUS.get(solver_status, "failed"), solver_status=solver_status,
+        iterations=int(stats.get("iter_count", 0)), solve_seconds=elapsed, build_seconds=build,
+        criterion=float(res["f"]), x=x, lam_g=np.array(res["lam_g"]).ravel(),
+        solution=solution_from_x(problem, x, tr.s_con), timing=timing, max_violation_points=viol)
+
+
+def stream_for(quiet: bool):
+    return None if quiet else sys.stderr
