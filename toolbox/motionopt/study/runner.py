@@ -14,6 +14,7 @@ as any picklable callable (tests and benchmarks pass their own).
 from __future__ import annotations
 
 import concurrent.futures as cf
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -28,6 +29,8 @@ from .store import FAILED_STATUSES, STATUSES, StudyStore
 from .sweep import coordinates, nearest
 
 DEFAULT_RUNNER = "motionopt.pipeline:run_point"
+# The user's environment, before an in-process Dask LocalCluster adds its worker settings to it.
+_USER_ENV = frozenset(os.environ)
 TABLE_PERIOD = 2.0  # s: the summary table is rewritten at most this often during a sweep
 
 
@@ -109,6 +112,7 @@ def make_task(study: Study, point: Point, out: Path, runner: str | bytes, runner
         "time_limit": point.config.solver.time_limit, "runner": runner, "runner_name": runner_name,
         "warm_start": warm_start, "warm_start_hash": warm_start_hash, "retry": retry,
         "sys_path": [p for p in sys.path if p], "env": {},
+        "unset_env": [v for v in ("MALLOC_TRIM_THRESHOLD_",) if v not in _USER_ENV],
     }
 
 
@@ -172,6 +176,7 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
                         warm, warm_hash = choose_warm_start(point, study, report.records, coords, out)
                         task = make_task(study, point, out, spec, runner_name, warm_start=warm,
                                          warm_start_hash=warm_hash, retry=retry_failed)
+                        task["env"] = dict(pool.env or {})
                         in_flight[pool.executor.submit(execute_point, task)] = point
                         prog.started(point)
                     done, _ = cf.wait(list(in_flight), timeout=1.0, return_when=cf.FIRST_COMPLETED)
