@@ -162,6 +162,7 @@ def test_docs_cover_every_field_and_type():
 
 def test_every_study_in_the_docs_loads(tmp_path):
     """Every ```yaml block of docs/studies.md that has a name is a loadable study."""
+    (tmp_path / "base_kick.yaml").write_text((DATA / "base_kick.yaml").read_text())  # for `extends`
     text = DOCS.read_text(encoding="utf-8")
     blocks = [b.split("```", 1)[0] for b in text.split("```yaml\n")[1:]]
     studies = [b for b in blocks if b.startswith("name:")]
