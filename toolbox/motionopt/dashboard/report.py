@@ -15,7 +15,7 @@ import numpy as np
 
 from ..atomic import atomic_path, write_text_atomic
 from .series import (ENERGY_LABELS, ENERGY_TERMS, RATIO_KINDS, as_cases, case_color, compute_all,
-                     joint_units)
+                     joint_units, readable)
 from .text import summary_markdown
 
 LIMIT_STYLE = dict(color="0.45", linestyle="--", linewidth=1.0)
@@ -51,8 +51,8 @@ def _figure(n_panels: int, *, columns: int, panel=(4.2, 2.5)):
     from matplotlib.figure import Figure
 
     rows = max(1, math.ceil(n_panels / columns))
-    fig = Figure(figsize=(panel[0] * columns, panel[1] * rows + 0.9), dpi=100,
-                 layout="constrained")
+    # Fixed margins instead of constrained layout: half the drawing time on large grids.
+    fig = Figure(figsize=(panel[0] * columns, panel[1] * rows + 1.2), dpi=100)
     axes = fig.subplots(rows, columns, squeeze=False, sharex=True).ravel()
     for ax in axes[n_panels:]:
         ax.set_visible(False)
@@ -71,10 +71,13 @@ def _finish(fig, axes, title: str, handles_labels=None):
         handles, labels = axes[0].get_legend_handles_labels()
     else:
         handles, labels = handles_labels
-    fig.suptitle(title, fontsize=13, fontweight="bold")
+    fig.suptitle(title, fontsize=13, fontweight="bold", y=1 - 0.12 / fig.get_figheight())
     if handles:
-        fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 4),
-                   frameon=False)
+        fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), frameon=False,
+                   bbox_to_anchor=(0.5, 0.0))
+    w, h = fig.get_figwidth(), fig.get_figheight()
+    fig.subplots_adjust(left=0.75 / w, right=1 - 0.2 / w, top=1 - 0.6 / h, bottom=0.95 / h,
+                        hspace=0.45, wspace=0.3)
 
 
 def _columns_of(axes) -> int:
@@ -87,7 +90,7 @@ def _columns_of(axes) -> int:
 def _save(fig, path: Path) -> Path:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    return path
+    return readable(path)
 
 
 def _joint_columns(n: int) -> int:
@@ -290,5 +293,6 @@ def write_report(cases, robot, out_dir, summaries=None) -> list[Path]:
         plots.append((stem, title))
     body = summary_markdown(series, robot, [c.source for c in cases], title="motionopt report")
     plot_md = "\n\n".join(f"### {title}\n\n![{title}]({stem}.png)" for stem, title in plots)
-    report = write_text_atomic(out / "report.md", body + "\n## Plots\n\n" + plot_md + "\n")
+    report = readable(write_text_atomic(out / "report.md",
+                                        body + "\n## Plots\n\n" + plot_md + "\n"))
     return [report] + written

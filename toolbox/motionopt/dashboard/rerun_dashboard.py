@@ -21,7 +21,7 @@ from . import paths
 from .blueprint import build_blueprint
 from .robot3d import body_positions, load_visual, shape_poses
 from .series import (ENERGY_LABELS, ENERGY_TERMS, RATIO_KINDS, Case, CaseSeries, as_cases,
-                     case_color, compute_all)
+                     case_color, compute_all, readable)
 from .text import summary_markdown
 
 APPLICATION_ID = "motionopt_dashboard"
@@ -245,7 +245,7 @@ def write_dashboard(cases, robot, path, summaries=None, *, with_robot: bool = Tr
         comp.record(rec)
         rec.flush()
         rec.disconnect()
-    return path
+    return readable(path)
 
 
 # ---- live: serve or connect --------------------------------------------------------------------

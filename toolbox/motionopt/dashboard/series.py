@@ -432,6 +432,21 @@ def compute_all(cases, robot: RobotModel, summaries=None) -> list[CaseSeries]:
             for c, s in zip(cases, slugs)]
 
 
+def readable(path: Path) -> Path:
+    """Give a written file the usual permissions (the atomic writer's temp files are 0600)."""
+    import os
+
+    umask = 0o022  # read, not set: os.umask() would change it for every thread meanwhile
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                umask = int(line.split()[1], 8)
+    except OSError:
+        pass
+    os.chmod(path, 0o666 & ~umask)
+    return path
+
+
 def joint_units(robot: RobotModel) -> list[dict[str, str]]:
     """Units of each actuated joint: q, qd, tau (rad, rad/s, N m or m, m/s, N for prismatic)."""
     out = []
