@@ -43,7 +43,8 @@ def line_of(text, needle):
 
 def test_copy_of_mini_biped_loads(tmp_path):
     robot = load_robot(write_robot(tmp_path))
-    assert robot.n_joints == 11 and robot.nv == 17
+    reference = load_robot(MODELS / "mini_biped")
+    assert robot.joint_names == reference.joint_names and robot.nv == 6 + robot.n_joints
 
 
 def test_unknown_joint_in_joints(tmp_path):
