@@ -103,9 +103,8 @@ def test_cumulative_energy_at_the_end(content, cases, mini_biped):
         _, logged = _series(content, paths.energy(slug, "total"))
         assert logged[0] == 0.0
         assert logged[-1] == pytest.approx(total, rel=1e-12)
-        fric = float(np.sum(0.5 * (ref.tau_friction * ref.qd)[1:].sum(axis=1)
-                            * np.diff(ref.t) + 0.5 * (ref.tau_friction * ref.qd)[:-1].sum(axis=1)
-                            * np.diff(ref.t)))
+        pf = (ref.tau_friction * ref.qd).sum(axis=1)
+        fric = float(np.sum(0.5 * (pf[1:] + pf[:-1]) * np.diff(ref.t)))
         assert _series(content, paths.energy(slug, "friction"))[1][-1] == \
             pytest.approx(fric, rel=1e-12, abs=1e-12)
     assert _series(content, paths.energy("friction_off", "friction"))[1][-1] == 0.0

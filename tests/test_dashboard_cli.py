@@ -30,7 +30,7 @@ def test_dashboard_save(runs, tmp_path, capsys):
     code = main(["dashboard", str(runs[0]), str(runs[1] / "reference.npz"), "--labels",
                  "friction on", "friction off", "--save", str(out), "--no-robot-3d"])
     assert code == 0 and out.stat().st_size > 0
-    assert "friction_on" in capsys.readouterr().out or out.exists()
+    assert capsys.readouterr().out.startswith(f"wrote {out} (2 cases)")
     from motionopt.dashboard.rerun_dashboard import read_rrd
 
     content = read_rrd(out)
