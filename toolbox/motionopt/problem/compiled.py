@@ -12,14 +12,15 @@ from ..cache import cache_dir, content_hash
 from ..dynamics.codegen import DEFAULT_OPT, _build, compiler_command
 
 
-def compile_with_jacobian(fun, opt: str = DEFAULT_OPT, *, extra=()):
+def compile_with_jacobian(fun, opt: str = DEFAULT_OPT, *, extra=(), with_jacobian: bool = True):
     """casadi.external of `fun` whose `jacobian()` is compiled too (plus any `extra` Functions,
     loadable by name from the same library via `load(name)`). Returns (external, load)."""
     import casadi
 
     gen = casadi.CodeGenerator(f"{fun.name()}.c", {"with_header": False})
     gen.add(fun)
-    gen.add(fun.jacobian())
+    if with_jacobian:
+        gen.add(fun.jacobian())
     for f in extra:
         gen.add(f)
     source = gen.dump()

@@ -4,10 +4,10 @@ Points in normalised time s (integration, constraint and instant points, shared 
 are grouped by what is evaluated at them; each group maps one per-point function over its points.
 The per-point input z is linear in the decision vector x (z = A x + b), so the Lagrangian Hessian is
 sum_k A_k^T H_k A_k with a small per-point H_k, which we build ourselves:
-- 'exact': H_k of the full per-point Lagrangian (SX, interpreted),
-- 'gauss-newton': dynamics outputs y(z) (torques, support wrench) are linearised:
-  H_k = Jy^T Phi_yy Jy + Jy^T Phi_yz + Phi_zy Jy + Phi_zz, exact in everything but the dynamics'
-  own curvature, and cheap (Jy is the compiled Jacobian that the constraint Jacobian needs anyway),
+with the per-point Lagrangian Phi(z, y(z)) and y = dyn(z) the dynamics outputs (torques, support
+wrench): H_k = Jy^T Phi_yy Jy + Jy^T Phi_yz + Phi_zy Jy + Phi_zz (+ Hess(mu . y) with mu = dPhi/dy)
+- 'exact': all terms; the dynamics' curvature Hess(mu . y) is one compiled function of (z, mu),
+- 'gauss-newton': without Hess(mu . y) (cheap: Jy is what the constraint Jacobian needs anyway),
 - 'limited-memory': IPOPT's quasi-Newton approximation.
 """
 
@@ -150,8 +150,9 @@ class Transcription:
             H = ca.hessian(lag, zy)[0]
             nz = pt.z.numel()
             hf = ca.Function(name + "_hess", [pt.z, pt.y, pt.p, w, lam, sig_f],
-                             [H[nz:, nz:], H[nz:, :nz], H[:nz, :nz]],
-                             ["z", "y", "p", "w", "lam", "sigma"], ["Hyy", "Hyz", "Hzz"], {"cse": True})
+                             [H[nz:, nz:], H[nz:, :nz], H[:nz, :nz], ca.gradient(lag, pt.y)],
+                             ["z", "y", "p", "w", "lam", "sigma"], ["Hyy", "Hyz", "Hzz", "mu"],
+                             {"cse": True})
             if self.compile:
                 from .compiled import compile_with_jacobian
 
@@ -160,19 +161,19 @@ class Transcription:
             self.cache[sig] = (f, hf)
         return self.cache[sig]
 
-    def _exact_hessian(self, group: Group):
-        sig = ("exact", group.con, group.instant)
-        if sig not in self.cache:
+    def _dyn_curvature(self):
+        """(z, mu) -> Hessian of mu . y(z): the dynamics' own curvature, weighted by dPhi/dy."""
+        if "dyn_hess" not in self.cache:
             pt = PointSymbols(self.problem.setup)
-            w = ca.SX.sym("w")
-            obj, g = _point_outputs(self.problem, pt, group, w)
-            lam = ca.SX.sym("lam", g.numel())
-            sig_f = ca.SX.sym("sigma")
-            lag = sig_f * obj + (ca.dot(lam, g) if g.numel() else 0)
-            H = ca.hessian(lag, pt.z)[0]
-            self.cache[sig] = ca.Function("mo_hess_exact", [pt.z, pt.p, w, lam, sig_f], [H],
-                                          {"cse": True})
-        return self.cache[sig]
+            mu = ca.SX.sym("mu", pt.y_expr.numel())
+            H = ca.hessian(ca.dot(mu, pt.y_expr), pt.z)[0]
+            f = ca.Function("mo_dyn_hess", [pt.z, mu], [H], ["z", "mu"], ["H"], {"cse": True})
+            if self.compile:
+                from .compiled import compile_with_jacobian
+
+                f, _ = compile_with_jacobian(f, with_jacobian=False)
+            self.cache["dyn_hess"] = f
+        return self.cache["dyn_hess"]
 
     # ---- linear maps -------------------------------------------------------------------------
     def point_map(self, s: np.ndarray):
@@ -290,18 +291,16 @@ class Transcription:
             P = ca.repmat(p, 1, N)
             W = ca.DM(grp.w).T
             SIG = ca.repmat(lam_f, 1, N)
-            if self.hessian == "exact":
-                Hk = self._exact_hessian(grp).map(N, "serial")(Z, P, W, LAM, SIG)
-            else:
-                Hk = self._gn_point(grp, n_z).map(N, "serial")(Z, Y, P, W, LAM, SIG)
+            Hk = self._hess_point(grp, n_z).map(N, "serial")(Z, Y, P, W, LAM, SIG)
             blocks = ca.diagcat(*ca.horzsplit(Hk, n_z)) if N > 1 else Hk
             H = H + ca.mtimes(A.T, ca.mtimes(blocks, A))
         H = ca.triu(H)
         return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [H],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
-    def _gn_point(self, grp: Group, n_z: int):
-        sig = ("gn", grp.con, grp.instant)
+    def _hess_point(self, grp: Group, n_z: int):
+        """Per-point Lagrangian Hessian: chain rule through y = dyn(z), exact or Gauss-Newton."""
+        sig = (self.hessian, grp.con, grp.instant)
         if sig not in self.cache:
             dyn = self._dyn()
             _, hf = self._outer(grp)
@@ -312,10 +311,12 @@ class Transcription:
             lam = ca.MX.sym("lam", grp.n_g)
             sigma = ca.MX.sym("sigma")
             Jy = ca.jacobian(dyn(z), z)
-            Hyy, Hyz, Hzz = hf(z, y, p, w, lam, sigma)
+            Hyy, Hyz, Hzz, mu = hf(z, y, p, w, lam, sigma)
             cross = ca.mtimes(Jy.T, Hyz)
             H = ca.mtimes(Jy.T, ca.mtimes(Hyy, Jy)) + cross + cross.T + Hzz
-            self.cache[sig] = ca.Function("mo_gn_point", [z, y, p, w, lam, sigma], [H])
+            if self.hessian == "exact":
+                H = H + self._dyn_curvature()(z, mu)
+            self.cache[sig] = ca.Function("mo_hess_point", [z, y, p, w, lam, sigma], [H])
         return self.cache[sig]
 
     def nlp(self) -> dict:

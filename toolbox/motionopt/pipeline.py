@@ -1,0 +1,211 @@
+"""One study point, end to end: build, solve (continuation, refinement), verify, then the stages
+downstream of the optimizer (reference at controller rate, post-processing, exports).
+
+`run_point(config, out_dir, warm_start)` is the study runner's default job. It writes the point's
+files (solution.npz, reference.npz, post.json, exports) atomically and returns the summary record,
+which the study store writes last as summary.json. A solver failure is a status, not an exception.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .errors import UserError
+
+PROGRESS_ENV = "MOTIONOPT_PROGRESS"  # set to 1 to stream IPOPT iterations to stderr
+
+
+class _Tee:
+    """Write progress lines to a log file and, when asked, to stderr."""
+
+    def __init__(self, path: Path, echo: bool):
+        self.fh = open(path, "a", encoding="utf-8")
+        self.echo = echo
+
+    def write(self, text):
+        self.fh.write(text)
+        if self.echo:
+            sys.stderr.write(text)
+
+    def flush(self):
+        self.fh.flush()
+        if self.echo:
+            sys.stderr.flush()
+
+    def close(self):
+        self.fh.close()
+
+
+def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
+    """Continuation on c_r, then refinement rounds; returns (outcome, verification, rounds, s_con)."""
+    from .solve import solve
+    from .verify import verify
+
+    disc = problem.config["discretization"]
+    friction = problem.config.get("friction") or {}
+    s_con = np.linspace(0.0, 1.0, int(disc["constraint_points"]))
+    cache = {} if cache is None else cache
+    x = warm_x
+    total_iter, total_time = 0, 0.0
+    schedule = list(friction.get("continuation") or []) if problem.setup.friction else []
+    time_limit = float(solver.get("time_limit") or 0) or None
+    started = time.perf_counter()
+    for c_r in schedule:
+        out = solve(problem, s_con, x0=x, c_r=c_r, options=solver, cache=cache, progress=progress,
+                    time_limit=_remaining(time_limit, started), label=f"[c_r={c_r:g}] ")
+        total_iter += out.iterations
+        total_time += out.solve_seconds
+        x = out.x
+    refine = disc.get("refinement") or {}
+    rounds = 0
+    while True:
+        out = solve(problem, s_con, x0=x, options=solver, cache=cache, progress=progress,
+                    time_limit=_remaining(time_limit, started),
+                    label=f"[round {rounds}] " if rounds else "")
+        total_iter += out.iterations
+        total_time += out.solve_seconds
+        x = out.x
+        ver = verify(problem, out.solution, dense_factor=int(disc.get("dense_factor", 10)),
+                     tol=float(refine.get("tolerance", 0.01)), dyn_function=cache.get("dyn"))
+        if progress is not None:
+            print(f"dense check: worst violation {ver.max_violation:.3g} "
+                  f"({', '.join(f'{k} {v:.2g}' for k, v in ver.families.items() if v > 0) or 'none'})",
+                  file=progress, flush=True)
+        if (not refine.get("enabled", True) or not out.converged
+                or ver.max_violation <= float(refine.get("tolerance", 0.01))
+                or rounds >= int(refine.get("max_rounds", 3))):
+            break
+        extra = sorted({round(s, 9) for pts in ver.worst_points.values() for s in pts})
+        new = np.setdiff1d(np.round(extra, 9), np.round(s_con, 9))
+        if new.size == 0:
+            break
+        s_con = np.union1d(s_con, new)
+        rounds += 1
+    out.iterations, out.solve_seconds = total_iter, total_time
+    return out, ver, rounds, s_con
+
+
+def _remaining(limit, started):
+    if not limit:
+        return None
+    return max(1.0, limit - (time.perf_counter() - started))
+
+
+def sample_reference(problem, sol, rate: float, meta: dict | None = None):
+    """The optimized motion at controller rate, recomputed with Pinocchio numerics."""
+    from .numeric import reference_from_joint_motion
+
+    n = max(int(round(sol.T * rate)), 1)
+    t = np.linspace(0.0, sol.T, n + 1)
+    q, qd, qdd = sol.joints(t)
+    setup = problem.setup
+    others = sol.wrenches(t)
+    info = {"support": setup.support, "others": list(setup.extra_contacts), "rate": rate,
+            "friction": setup.friction, "c_r": setup.c_r, **(meta or {})}
+    return reference_from_joint_motion(problem.robot, t, q, qd, qdd, support=setup.support,
+                                       support_placement=setup.support_placement,
+                                       other_wrenches=others, friction=setup.friction,
+                                       c_r=setup.c_r, meta=info)
+
+
+def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> dict:
+    """Solve one resolved study point into `out_dir`; return its summary record."""
+    from .problem.build import build_problem
+    from .solution import Solution
+    from .atomic import write_text_atomic
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    progress = _Tee(out_dir / "solve.log", os.environ.get(PROGRESS_ENV) == "1")
+    t0 = time.perf_counter()
+    try:
+        problem = build_problem(config)
+        warm_x = None
+        if warm_start:
+            try:
+                prev = Solution.load(Path(warm_start) / "solution.npz")
+                warm_x = _warm_x(problem, prev)
+            except UserError:
+                warm_x = None
+        solver = dict(config.get("solver") or {})
+        outcome, ver, rounds, s_con = optimize(problem, solver=solver, warm_x=warm_x, progress=progress)
+        outcome.solution.save(out_dir / "solution.npz")
+        summary = {
+            "status": outcome.status,
+            "solver_status": outcome.solver_status,
+            "iterations": outcome.iterations,
+            "solve_seconds": round(outcome.solve_seconds, 4),
+            "build_seconds": round(outcome.build_seconds, 4),
+            "criterion": outcome.criterion,
+            "final_time": outcome.solution.T,
+            "max_constraint_violation_dense": ver.max_violation,
+            "violations_dense": ver.families,
+            "contact_drift": ver.contact_drift,
+            "dynamics_residual": ver.dynamics_residual,
+            "refinement_rounds": rounds,
+            "constraint_points": len(s_con),
+            "dense_points": ver.n_dense,
+            "warm_start": str(warm_start) if warm_x is not None else None,
+            **ver.energy,
+        }
+        _downstream(problem, outcome, config, out_dir, summary, progress)
+        summary["total_seconds"] = round(time.perf_counter() - t0, 3)
+        write_text_atomic(out_dir / "result.json", json.dumps(summary, indent=2, default=float))
+        return summary
+    finally:
+        progress.close()
+
+
+def _warm_x(problem, prev):
+    """Decision vector of this problem closest to a previous solution (re-fitted if shapes differ)."""
+    lay = problem.layout
+    C = prev.coefficients
+    if C.shape != (lay.n_coef, lay.n_joints) or prev.degree != problem.spline.degree:
+        s = np.linspace(0, 1, 4 * max(lay.n_coef, C.shape[0]))
+        q, _, _ = prev.joints(s * prev.T)
+        C = problem.spline.fit(s, q)
+    W = {}
+    for c in lay.wrench_contacts:
+        if c in prev.wrench_coefficients and prev.wrench_coefficients[c].shape[0] == lay.n_wrench_coef:
+            W[c] = prev.wrench_coefficients[c]
+    return lay.x_from(C, W, prev.T)
+
+
+def _downstream(problem, outcome, config, out_dir: Path, summary: dict, progress):
+    """Reference at controller rate, post-processing report, exports (each failure is recorded)."""
+    post_cfg = config.get("post") or {}
+    if not post_cfg.get("enabled", True):
+        return
+    rate = float(post_cfg.get("rate", 200.0))
+    meta = {"study": config.get("name"), "status": outcome.status,
+            "criterion": outcome.criterion, "final_time": outcome.solution.T}
+    ref = sample_reference(problem, outcome.solution, rate, meta)
+    ref.save(out_dir / "reference.npz")
+    summary["reference"] = "reference.npz"
+    try:
+        from .post import post_process, write_post_report
+
+        options = {}
+        if post_cfg.get("retime_factor"):
+            options["retime_factors"] = [float(post_cfg["retime_factor"])]
+        report = post_process(ref, problem.robot, options)
+        write_post_report(out_dir / "post.json", report)
+        summary["post_ok"] = bool(report.get("ok"))
+    except UserError as exc:
+        summary["post_error"] = str(exc)
+    formats = list((config.get("exports") or {}).get("formats") or [])
+    if formats:
+        try:
+            from .export import export_reference
+
+            paths = export_reference(ref, out_dir / "export", formats, name=config.get("name") or "motion")
+            summary["exports"] = [str(p.relative_to(out_dir)) for p in paths]
+        except UserError as exc:
+            summary["exports_error"] = str(exc)
+            print(f"export: {exc}", file=progress)

@@ -1,0 +1,169 @@
+"""Dense verification of an optimized motion with Pinocchio numerics (not the CasADi graph).
+
+The solution is sampled at `dense_factor` times the constraint points; torques, wrenches, frame
+placements and velocities are recomputed with Pinocchio; every constraint family's definition is
+evaluated on those numbers and its worst violation is reported relative to its limit. Also reported:
+contact drift of the extra contacts, and the dynamics residual between the optimizer's torques and
+Pinocchio's. These figures, not the solver's own, are what `summary.json` calls violations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .numeric import friction_torque, support_base_state, support_wrench
+from .problem.build import MotionProblem
+from .solution import Solution
+
+
+class PointNumeric:
+    """The attributes of `PointSymbols`, as Pinocchio numbers at one instant."""
+
+    def __init__(self, problem: MotionProblem, sol: Solution, t: float, data):
+        import pinocchio as pin
+
+        setup, robot = problem.setup, problem.robot
+        self.robot, self.setup = robot, setup
+        q, qd, qdd = (a[0] for a in sol.joints(np.array([t])))
+        self.q, self.qd, self.qdd, self.T = q, qd, qdd, sol.T
+        self.q_s, self.q_ss = qd * sol.T, qdd * sol.T ** 2
+        self.w = {c: v[0] for c, v in sol.wrenches(np.array([t])).items()}
+        if robot.floating_base:
+            fid = robot.contacts[setup.support].frame_id
+            qf, vf, af = support_base_state(robot, fid, setup.support_placement, q, qd, qdd)
+            f_s, tau = support_wrench(robot, qf, vf, af, setup.support, self.w)
+        else:
+            qf = robot.configuration(q)
+            vf = np.zeros(robot.nv); vf[robot.v_index] = qd
+            af = np.zeros(robot.nv); af[robot.v_index] = qdd
+            from .numeric import contact_fext
+
+            tau = np.array(pin.rnea(robot.model, data, qf, vf, af, contact_fext(robot, data, self.w))
+                           if self.w else pin.rnea(robot.model, data, qf, vf, af))[robot.v_index]
+            f_s = None
+        self.q_full, self.v_full, self.a_full = qf, vf, af
+        self.tau_m, self.support_wrench = tau, f_s
+        act = robot.actuators
+        self.friction = friction_torque(qd, act.u_v, act.u_d, setup.c_r) if setup.friction else 0 * qd
+        self.u = tau + self.friction
+        pin.forwardKinematics(robot.model, data, qf, vf)
+        pin.updateFramePlacements(robot.model, data)
+        self._data = data
+        self.com = pin.centerOfMass(robot.model, data, qf)
+
+    def wrench(self, contact):
+        return self.support_wrench if contact == self.setup.support else self.w[contact]
+
+    def frame_placement(self, fid):
+        M = self._data.oMf[fid]
+        return M.rotation.copy(), M.translation.copy()
+
+    def frame_velocity_world(self, fid):
+        import pinocchio as pin
+
+        return pin.getFrameVelocity(self.robot.model, self._data, fid,
+                                    pin.LOCAL_WORLD_ALIGNED).vector.copy()
+
+
+@dataclass
+class Verification:
+    """Per family: worst violation relative to its limit (0 = satisfied), and where."""
+
+    families: dict = field(default_factory=dict)
+    worst_points: dict = field(default_factory=dict)  # family -> list of s with violation > tol
+    contact_drift: float = 0.0
+    dynamics_residual: float = 0.0
+    energy: dict = field(default_factory=dict)
+    n_dense: int = 0
+
+    @property
+    def max_violation(self) -> float:
+        return max(self.families.values(), default=0.0)
+
+
+def _violation(g, lb, ub, limit):
+    g = np.asarray(g, float).ravel()
+    v = np.maximum(np.maximum(lb - g, g - ub), 0.0)
+    return v / limit
+
+
+def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol: float = 0.01,
+           dyn_function=None) -> Verification:
+    """Dense check of `sol`; `dyn_function(z) -> y` (optional) for the dynamics residual."""
+    import pinocchio as pin
+
+    robot = problem.robot
+    data = robot.model.createData()
+    disc = problem.config["discretization"]
+    n_con = int(disc["constraint_points"])
+    s_dense = np.linspace(0.0, 1.0, max(dense_factor * (n_con - 1) + 1, 2))
+    out = Verification(n_dense=len(s_dense))
+    points = [PointNumeric(problem, sol, s * sol.T, data) for s in s_dense]
+    terms = problem.terms
+    lo, hi = problem.joint_bounds
+    span = np.maximum(np.abs(lo), np.abs(hi))
+    span = np.where(span > 0, span, 1.0)
+    for cb in terms.coefficient_bounds:
+        vals = [(_violation(pt.q if cb.order == 0 else pt.qd, cb.lower, cb.upper,
+                            span if cb.order == 0 else np.maximum(cb.upper, 1e-9)).max(), s)
+                for pt, s in zip(points, s_dense)]
+        _record(out, cb.family, vals, tol)
+    for b in terms.blocks:
+        if b.at:
+            pts = [(PointNumeric(problem, sol, a * sol.T, data), a) for a in b.at]
+        else:
+            pts = list(zip(points, s_dense))
+        vals = []
+        for pt, s in pts:
+            g = np.array(_numeric(b.expr(pt))).ravel()
+            vals.append((_violation(g, b.lb, b.ub, b.limit).max() if g.size else 0.0, s))
+        _record(out, b.family, vals, tol)
+    # contact drift of extra contacts (metres; closure equality is a family too)
+    drift = 0.0
+    for c in problem.setup.extra_contacts:
+        fid = robot.contacts[c].frame_id
+        p0 = problem.setup.contact_placements[c].translation
+        drift = max(drift, max(np.linalg.norm(pt.frame_placement(fid)[1] - p0) for pt in points))
+    out.contact_drift = float(drift)
+    if dyn_function is not None:
+        res = 0.0
+        u_max = robot.actuators.u_max
+        for pt in points:
+            z = np.concatenate([pt.q, pt.q_s, pt.q_ss, *[pt.w[c] for c in problem.setup.extra_contacts],
+                                [pt.T]])
+            y = np.array(dyn_function(z)).ravel()
+            res = max(res, float(np.max(np.abs(y[: robot.n_joints] - pt.tau_m) / u_max)))
+        out.dynamics_residual = res
+    out.energy = energy_terms(points, s_dense * sol.T, robot)
+    del pin
+    return out
+
+
+def _numeric(x):
+    try:
+        return x.full()
+    except AttributeError:
+        return x
+
+
+def _record(out: Verification, family: str, vals: list, tol: float):
+    worst = max((v for v, _ in vals), default=0.0)
+    out.families[family] = max(out.families.get(family, 0.0), float(worst))
+    bad = [s for v, s in vals if v > tol]
+    if bad:
+        out.worst_points.setdefault(family, []).extend(bad)
+
+
+def energy_terms(points, t, robot) -> dict:
+    """Trapezoidal integrals [J]: Joule losses, friction losses, mechanical work, and eq. 5."""
+    act = robot.actuators
+    joule = np.array([np.sum(act.R * pt.u ** 2 / act.K_em ** 2) for pt in points])
+    fric = np.array([np.sum(pt.friction * pt.qd) for pt in points])
+    mech = np.array([np.sum(pt.tau_m * pt.qd) for pt in points])
+    integ = lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))  # noqa: E731
+    J, F, M = integ(joule), integ(fric), integ(mech)
+    return {"joule_losses": J, "friction_losses": F, "mechanical_work": M,
+            "energy_signed": J + F + M,
+            "energy_positive": J + integ(np.array([np.sum(np.maximum(pt.u * pt.qd, 0)) for pt in points]))}
