@@ -174,9 +174,11 @@ class Motion(Model):
     duration_bounds: Optional[tuple[Positive, Positive]] = None
     contacts: tuple[Name, ...] = ()
     initial_posture: PostureRef
+    free_initial: Bool = False      # optimise the initial posture (initial_posture is then the guess)
     final_posture: PostureRef = "free"
     rest_start: Bool = True
     rest_end: Bool = True
+    rest_order: Annotated[Int, Field(ge=1, le=2)] = 2   # 1: zero velocity; 2: zero velocity and acceleration
     extra_masses: tuple[ExtraMass, ...] = ()
     fixed_joints: Map(FixedValue) = Field(default_factory=lambda: FrozenDict())
 
@@ -321,6 +323,11 @@ class VoltageLimitsConstraint(Constraint):
     scale: Positive = 1.0
 
 
+class TorqueLimitsConstraint(Constraint):
+    type: Literal["torque_limits"]
+    scale: Positive = 1.0
+
+
 class ContactStabilityConstraint(Constraint):
     type: Literal["contact_stability"]
     contacts: Optional[tuple[Name, ...]] = None
@@ -387,7 +394,7 @@ class ComOverSupportConstraint(Constraint):
 
 ConstraintSpec = Annotated[
     Union[JointLimitsConstraint, SpeedLimitsConstraint, VoltageLimitsConstraint,
-          ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
+          TorqueLimitsConstraint, ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
           BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint],
     Field(discriminator="type"),
 ]
@@ -396,7 +403,7 @@ CRITERION_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
                    (EnergyCriterion, TimeCriterion, BodySpeedCriterion, RegularizationCriterion)}
 CONSTRAINT_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
                     (JointLimitsConstraint, SpeedLimitsConstraint, VoltageLimitsConstraint,
-                     ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
+                     TorqueLimitsConstraint, ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
                      BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint)}
 
 # ---- solver, post-processing, outputs -------------------------------------------------------
