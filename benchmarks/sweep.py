@@ -8,11 +8,15 @@ single-threaded numpy work is solved four ways in one run:
   local x2   run_study with 2 local point processes
   dask x2    run_study on a 2-worker Dask LocalCluster (cluster start-up timed separately)
 
-and the figures printed: wall time, speed-up against local x1, and per-point overhead
-((wall - direct) * workers / N for the run, and wall_seconds minus the runner's own compute time
-inside each point process). Everything is written under a temporary folder.
+and the figures printed: wall time, speed-up against local x1, and three per-point overheads:
+  total    (wall x workers - direct) / N: everything the store and executor add per point
+  process  wall_seconds - solve_seconds of each point: process start, imports, job/result files
+  driver   wall x workers / N - mean wall_seconds: submission, config/summary writes, tables
+and the work per point as the runner itself timed it (it grows when the cores are busy).
+Each configuration runs --repeat times (fresh store each time); the fastest run is reported, as the
+machine may be shared. Everything is written under a temporary folder.
 
-Usage: python benchmarks/sweep.py [--points 8] [--seconds 1.0] [--no-dask]
+Usage: python benchmarks/sweep.py [--points 8] [--seconds 1.0] [--repeat 1] [--no-dask]
 """
 
 from __future__ import annotations
@@ -74,15 +78,22 @@ def calibrate(seconds: float) -> int:
         reps *= 2
 
 
-def timed_run(study, out, runner, **kw):
+def timed_run(study, out, runner, repeat=1, **kw):
+    """(wall, mean process overhead, mean point wall, mean work) of the fastest of `repeat` runs."""
     from motionopt.study.runner import run_study
 
-    t0 = time.perf_counter()
-    report = run_study(study, out, runner=runner, progress=False, **kw)
-    wall = time.perf_counter() - t0
-    assert report.exit_code == 0 and len(report.ran) == len(study.points), report.to_json()
-    inside = [r["wall_seconds"] - r["solve_seconds"] for r in report.records.values()]
-    return wall, statistics.mean(inside)
+    best = None
+    for r in range(repeat):
+        t0 = time.perf_counter()
+        report = run_study(study, Path(f"{out}-{r}"), runner=runner, progress=False, **kw)
+        wall = time.perf_counter() - t0
+        assert report.exit_code == 0 and len(report.ran) == len(study.points), report.to_json()
+        recs = list(report.records.values())
+        row = (wall, statistics.mean(x["wall_seconds"] - x["solve_seconds"] for x in recs),
+               statistics.mean(x["wall_seconds"] for x in recs),
+               statistics.mean(x["solve_seconds"] for x in recs))
+        best = row if best is None or row[0] < best[0] else best
+    return best
 
 
 def main(argv=None) -> int:
@@ -90,6 +101,7 @@ def main(argv=None) -> int:
                                      epilog="Example: python benchmarks/sweep.py --points 8 --seconds 1")
     parser.add_argument("--points", type=int, default=8)
     parser.add_argument("--seconds", type=float, default=1.0, help="CPU work per point [s]")
+    parser.add_argument("--repeat", type=int, default=1, help="runs per configuration (fastest kept)")
     parser.add_argument("--no-dask", action="store_true")
     args = parser.parse_args(argv)
 
@@ -104,16 +116,17 @@ def main(argv=None) -> int:
         path.write_text(STUDY % ", ".join(str(10 * (i + 1)) for i in range(args.points)))
         study = load_study(path)
 
-        t0 = time.perf_counter()
-        for p in study.points:
-            runner(p.resolved(), tmp, None)
-        direct = time.perf_counter() - t0
-        rows.append(("direct (in process, sequential)", direct, None, 1))
+        direct = None
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            for p in study.points:
+                runner(p.resolved(), tmp, None)
+            direct = min(direct or 1e30, time.perf_counter() - t0)
+        rows.append(("direct (in process, sequential)", direct, None, None, direct / len(study.points), 1))
 
-        wall1, inside1 = timed_run(study, tmp / "local1", runner, workers=1)
-        rows.append(("local, 1 worker", wall1, inside1, 1))
-        wall2, inside2 = timed_run(study, tmp / "local2", runner, workers=2)
-        rows.append(("local, 2 workers", wall2, inside2, 2))
+        wall1, proc1, point1, work1 = timed_run(study, tmp / "local1", runner, args.repeat, workers=1)
+        rows.append(("local, 1 worker", wall1, proc1, point1, work1, 1))
+        rows.append(("local, 2 workers", *timed_run(study, tmp / "local2", runner, args.repeat, workers=2), 2))
         start = None
         if not args.no_dask:
             import logging
@@ -125,25 +138,27 @@ def main(argv=None) -> int:
                                    silence_logs=logging.ERROR)
             start = time.perf_counter() - t0
             try:
-                wall_d, inside_d = timed_run(study, tmp / "dask2", runner, scheduler=cluster.scheduler_address)
+                rows.append(("Dask LocalCluster, 2 workers",
+                             *timed_run(study, tmp / "dask2", runner, args.repeat,
+                                        scheduler=cluster.scheduler_address), 2))
             finally:
                 cluster.close()
-            rows.append(("Dask LocalCluster, 2 workers", wall_d, inside_d, 2))
 
     n = args.points
     print(f"sweep of {n} points, {reps} matrix products each ({direct / n:.2f} s of numpy work per point "
-          f"in process); cores available: {len(os.sched_getaffinity(0))}")
-    print(f"{'executor':32} {'wall [s]':>9} {'speed-up vs 1 worker':>21} {'overhead/point [s]':>19} "
-          f"{'in point process [s]':>21}")
-    for name, wall, inside, workers in rows:
+          f"in process); cores available: {len(os.sched_getaffinity(0))}; fastest of {args.repeat}")
+    print(f"{'executor':32} {'wall [s]':>8} {'speed-up':>8} {'work/point [s]':>14} "
+          f"{'overhead per point [s]: total':>30} {'process':>8} {'driver':>7}")
+    for name, wall, proc, point, work, workers in rows:
         speed = f"{wall1 / wall:.2f}"
-        overhead = "-" if inside is None else f"{(wall * workers - direct) / n:.3f}"
-        inproc = "-" if inside is None else f"{inside:.3f}"
-        print(f"{name:32} {wall:9.2f} {speed:>21} {overhead:>19} {inproc:>21}")
+        if proc is None:
+            print(f"{name:32} {wall:8.2f} {speed:>8} {work:14.3f} {'-':>30} {'-':>8} {'-':>7}")
+            continue
+        total = (wall * workers - direct) / n
+        driver = wall * workers / n - point
+        print(f"{name:32} {wall:8.2f} {speed:>8} {work:14.3f} {total:30.3f} {proc:8.3f} {driver:7.3f}")
     if start is not None:
         print(f"Dask LocalCluster start-up (not included above): {start:.2f} s")
-    print("overhead/point = (wall x workers - direct) / points; in point process = wall_seconds - "
-          "solve_seconds of each point (process start, imports, job and result files)")
     return 0
 
 
