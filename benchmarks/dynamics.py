@@ -137,11 +137,11 @@ def _variants(sm, Q, V, A, pin_d, opt, map_jacobian):
         print(f"  {label:<34} {fun.n_instructions():6d} instr  compile {dt:6.1f} s"
               f"{' (cached)' if cached else '         '}  {per * 1e6:7.2f} us/pt  {per / pin_d:5.2f}x")
     f = sm.rnea_derivatives
+    t0 = time.perf_counter()
     jit = ca.Function("drnea_jit", f.sx_in(), f(*f.sx_in()), f.name_in(), f.name_out(),
                       {"jit": True, "compiler": "shell", "jit_cleanup": True, "cse": True,
                        "jit_options": {"flags": [opt]}})
-    t0 = time.perf_counter()
-    jit(Q[:, 0], V[:, 0], A[:, 0])  # compiles on first call
+    jit(Q[:, 0], V[:, 0], A[:, 0])  # compiled at construction or on first call
     dt = time.perf_counter() - t0
     per, _ = _time_map(jit, Q, V, A, 20)
     print(f"  {'casadi jit (shell compiler)':<34} {f.n_instructions():6d} instr  compile {dt:6.1f} s"
