@@ -6,7 +6,7 @@ description: Talos humanoid, reduced URDF, free-flyer base, grippers locked (30 
 urdf:
   distribution: example-robot-data          # found through package metadata, never a site-packages path
   file: talos_data/robots/talos_reduced.urdf
-  package: talos_data                       # ROS package name, for package:// mesh URIs
+  package: example-robot-data               # the package:// name its mesh URIs use
 srdf:
   distribution: example-robot-data
   file: talos_data/srdf/talos.srdf

@@ -193,7 +193,8 @@ def reference_from_joint_motion(
     return Reference(robot=robot.name, joint_names=robot.joint_names, t=np.asarray(t, float),
                      q=np.asarray(qj, float), qd=np.asarray(vj, float), qdd=np.asarray(aj, float),
                      wrenches=wrench_out, cop=cop_out,
-                     meta={"friction": friction, "c_r": c_r, **(meta or {})}, **out)
+                     meta={"friction": friction, "c_r": c_r if friction else None, **(meta or {})},
+                     **out)
 
 
 def with_extra_masses(robot: RobotModel, masses: list[tuple[str, float, np.ndarray]]) -> RobotModel:

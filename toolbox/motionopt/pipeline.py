@@ -107,7 +107,7 @@ def sample_reference(problem, sol, rate: float, meta: dict | None = None):
     setup = problem.setup
     others = sol.wrenches(t)
     info = {"support": setup.support, "others": list(setup.extra_contacts), "rate": rate,
-            "friction": setup.friction, "c_r": setup.c_r, **(meta or {})}
+            "friction": setup.friction, "c_r": setup.c_r if setup.friction else None, **(meta or {})}
     return reference_from_joint_motion(problem.robot, t, q, qd, qdd, support=setup.support,
                                        support_placement=setup.support_placement,
                                        other_wrenches=others, friction=setup.friction,
