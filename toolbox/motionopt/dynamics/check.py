@@ -54,12 +54,12 @@ def _frames_function(tree):
     Rs, ps, vl, vw, al = [], [], [], [], []
     for frame in tree.frames:
         R, p = sp.l_compose(oMi[frame.parent_joint], frame.placement)
-        Rs.append(sp.pack3x3(sp._CASADI, R))
-        ps.append(sp.pack(sp._CASADI, p))
+        Rs.append(sp.pack3x3(sp.CASADI, R))
+        ps.append(sp.pack(sp.CASADI, p))
         j = frame.parent_joint
-        vl.append(sp.pack(sp._CASADI, _express(frame, oMi, vel[j], "local")))
-        vw.append(sp.pack(sp._CASADI, _express(frame, oMi, vel[j], "world_aligned")))
-        al.append(sp.pack(sp._CASADI, _express(frame, oMi, acc[j], "local")))
+        vl.append(sp.pack(sp.CASADI, _express(frame, oMi, vel[j], "local")))
+        vw.append(sp.pack(sp.CASADI, _express(frame, oMi, vel[j], "world_aligned")))
+        al.append(sp.pack(sp.CASADI, _express(frame, oMi, acc[j], "local")))
     return casadi.Function("all_frames", [q, v, a],
                            [casadi.horzcat(*Rs), casadi.horzcat(*ps), casadi.horzcat(*vl),
                             casadi.horzcat(*vw), casadi.horzcat(*al)],

@@ -159,7 +159,7 @@ def _pack_se3(kind, M):
 
 
 def _kind(*xs):
-    return sp._kind_of(*[x for x in xs if x is not None])
+    return sp.kind_of(*[x for x in xs if x is not None])
 
 
 # ---------------------------------------------------------------------------------------------

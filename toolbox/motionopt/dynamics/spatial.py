@@ -25,21 +25,22 @@ except ImportError:  # pragma: no cover
 # ---------------------------------------------------------------------------------------------
 # Packing: array-likes in, the caller's kind out.
 
-_LIST, _NUMPY, _CASADI = 0, 1, 2
+LIST, NUMPY, CASADI = 0, 1, 2  # kinds of values, in increasing precedence
 
 
-def _kind_of(*xs) -> int:
-    kind = _LIST
+def kind_of(*xs) -> int:
+    """The kind results take for these inputs: CASADI if any is SX/MX, NUMPY for arrays/DM."""
+    kind = LIST
     for x in xs:
         if isinstance(x, tuple) and len(x) == 2 and not np.isscalar(x[0]):  # an SE3 (R, p)
-            kind = max(kind, _kind_of(*x))
+            kind = max(kind, kind_of(*x))
         elif _SYMBOLIC and isinstance(x, _SYMBOLIC):
             if isinstance(x, _ca.DM):
-                kind = max(kind, _NUMPY)
+                kind = max(kind, NUMPY)
             else:
-                return _CASADI
+                return CASADI
         elif isinstance(x, np.ndarray):
-            kind = max(kind, _NUMPY)
+            kind = max(kind, NUMPY)
     return kind
 
 
@@ -77,9 +78,9 @@ def matrix3(R) -> list:
 
 def pack(kind: int, values: list):
     """A list of scalars back to the caller's kind (list, numpy (n,), SX column)."""
-    if kind == _CASADI:
+    if kind == CASADI:
         return _ca.vertcat(*values)
-    if kind == _NUMPY:
+    if kind == NUMPY:
         try:
             return np.array([float(v) for v in values])
         except (TypeError, RuntimeError):  # numpy data mixed with SX scalars in a list
@@ -88,13 +89,13 @@ def pack(kind: int, values: list):
 
 
 def pack3x3(kind: int, rows: list):
-    if kind == _CASADI:
+    if kind == CASADI:
         return _ca.vertcat(*[_ca.horzcat(*r) for r in rows])
-    if kind == _NUMPY:
+    if kind == NUMPY:
         try:
             return np.array([[float(v) for v in r] for r in rows])
         except (TypeError, RuntimeError):
-            return pack3x3(_CASADI, rows)
+            return pack3x3(CASADI, rows)
     return rows
 
 
@@ -225,52 +226,52 @@ def l_quat_rotation(x, y, z, w):
 
 def se3_compose(M1, M2):
     """M1 * M2 for placements (R 3x3, p 3)."""
-    kind = _kind_of(M1, M2)
+    kind = kind_of(M1, M2)
     return _se3_out(kind, *l_compose(_se3_in(M1), _se3_in(M2)))
 
 
 def se3_inverse(M):
     """M^-1 = (R^T, -R^T p)."""
-    kind = _kind_of(M)
+    kind = kind_of(M)
     return _se3_out(kind, *l_inverse(_se3_in(M)))
 
 
 def act_motion(M, m):
     """A motion 6-vector given in the child frame, expressed in the parent (Pinocchio `M.act`)."""
-    return pack(_kind_of(M, m), l_act_motion(_se3_in(M), elements(m, 6)))
+    return pack(kind_of(M, m), l_act_motion(_se3_in(M), elements(m, 6)))
 
 
 def act_inv_motion(M, m):
     """A motion 6-vector given in the parent frame, expressed in the child (`M.actInv`)."""
-    return pack(_kind_of(M, m), l_act_inv_motion(_se3_in(M), elements(m, 6)))
+    return pack(kind_of(M, m), l_act_inv_motion(_se3_in(M), elements(m, 6)))
 
 
 def act_force(M, f):
     """A force 6-vector given in the child frame, expressed in the parent."""
-    return pack(_kind_of(M, f), l_act_force(_se3_in(M), elements(f, 6)))
+    return pack(kind_of(M, f), l_act_force(_se3_in(M), elements(f, 6)))
 
 
 def act_inv_force(M, f):
     """A force 6-vector given in the parent frame, expressed in the child."""
-    return pack(_kind_of(M, f), l_act_inv_force(_se3_in(M), elements(f, 6)))
+    return pack(kind_of(M, f), l_act_inv_force(_se3_in(M), elements(f, 6)))
 
 
 def motion_cross(v, m):
     """Spatial cross product of motions v x m (6-vectors)."""
-    return pack(_kind_of(v, m), l_motion_cross(elements(v, 6), elements(m, 6)))
+    return pack(kind_of(v, m), l_motion_cross(elements(v, 6), elements(m, 6)))
 
 
 def force_cross(v, f):
     """Dual cross product v x* f of a motion and a force (6-vectors)."""
-    return pack(_kind_of(v, f), l_force_cross(elements(v, 6), elements(f, 6)))
+    return pack(kind_of(v, f), l_force_cross(elements(v, 6), elements(f, 6)))
 
 
 def skew(a):
     """3x3 matrix [a]x with [a]x b = a x b."""
     x, y, z = elements(a, 3)
-    return pack3x3(_kind_of(a), [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return pack3x3(kind_of(a), [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 def quat_rotation(quat):
     """Rotation matrix of a quaternion (x, y, z, w), unnormalised input allowed (as Eigen does)."""
-    return pack3x3(_kind_of(quat), l_quat_rotation(*elements(quat, 4)))
+    return pack3x3(kind_of(quat), l_quat_rotation(*elements(quat, 4)))

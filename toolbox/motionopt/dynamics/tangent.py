@@ -13,7 +13,7 @@ from . import spatial as sp
 
 def integrate_jacobian(tree, q):
     """T(q) (nq, nv) such that q(+)dq = q + T(q) dq + O(|dq|^2); numpy or SX like q."""
-    kind = sp._kind_of(q)
+    kind = sp.kind_of(q)
     qs = sp.elements(q, tree.nq)
     rows = [[0.0] * tree.nv for _ in range(tree.nq)]
     if tree.floating:
@@ -31,7 +31,7 @@ def integrate_jacobian(tree, q):
         offset_q, offset_v = 0, 0
     for k in range(tree.n_dof):
         rows[offset_q + k][offset_v + k] = 1.0
-    if kind == sp._CASADI:  # sparse: only the entries that can be non-zero
+    if kind == sp.CASADI:  # sparse: only the entries that can be non-zero
         import casadi
 
         T = casadi.SX(tree.nq, tree.nv)
