@@ -122,6 +122,12 @@ CASES = [
      "did you mean 'mini_biped'?"),
     ("extends missing file", BASE + "extends: nothere.yaml\n", 9, "extends",
      "expected a path relative to this file"),
+    ("selector of an unswept path", BASE + "dashboard: {compare_with: [friction.cr=10]}\n"
+     "sweep: {grid: {friction.c_r: [10, 100]}}\n", 9, "dashboard.compare_with[0]",
+     "'friction.cr' is not a swept parameter (did you mean 'friction.c_r'?)"),
+    ("selector matching no point", BASE + "dashboard: {compare_with: [friction.c_r=7]}\n"
+     "sweep: {grid: {friction.c_r: [10, 100]}}\n", 9, "dashboard.compare_with[0]",
+     "no sweep point has friction.c_r=7"),
     ("extends key typo", BASE + "extend: base.yaml\n", 9, "extend", "did you mean 'extends'?"),
 ]
 

@@ -251,7 +251,7 @@ def test_progress_reports_points_and_eta(tmp_path):
     run_study(study, tmp_path / "out", runner=fake_runner, workers=1, stream=stream)
     text = stream.getvalue()
     assert "[runs_test] 2 points to run" in text
-    assert "1/2 done, 0 running, 0 failed" in text and "ETA" in text
+    assert "1/2 done, 1 running, 0 failed" in text and "ETA" in text
     assert "2/2 done" in text
 
 
@@ -304,6 +304,30 @@ def test_kill_9_of_the_driver_loses_no_finished_point(tmp_path):
     calls = _calls(out)
     for digest in finished:
         assert calls.count(digest) == 1
+
+
+def test_ctrl_c_stops_the_points_and_leaves_them_unfinished(tmp_path):
+    path = _write_study(tmp_path, "sweep:\n  grid: {friction.c_r: [1, 2, 3, 4, 5, 6]}\n")
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    driver = subprocess.Popen([sys.executable, "-m", "motionopt", "run", str(path), "--out", str(out),
+                               "--workers", "2", "--runner", f"{FAKES}:slow_runner", "--quiet"],
+                              cwd=tmp_path, env=env, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while len(list(out.glob("*/pid"))) < 2:
+        assert time.monotonic() < deadline and driver.poll() is None
+        time.sleep(0.05)
+    driver.send_signal(signal.SIGINT)
+    _, err = driver.communicate(timeout=30)
+    assert driver.returncode == 130 and err.strip() == "motionopt run: interrupted"
+    pids = [int(p.read_text()) for p in out.glob("*/pid")]
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in pids):
+        assert time.monotonic() < deadline, "point processes survived Ctrl-C"
+        time.sleep(0.1)
+    scan = StudyStore(out).scan()
+    assert any(s is None for s in scan.values())  # interrupted points are unfinished, not failed
+    assert all(s["status"] == "converged" for s in scan.values() if s is not None)
 
 
 def test_cli_run_json_exit_codes_and_one_line_errors(tmp_path):

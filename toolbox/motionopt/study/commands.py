@@ -168,7 +168,8 @@ def status(args: argparse.Namespace) -> int:
         label = f" ({item['label']})" if item["label"] else ""
         print(f"  {item['hash']}{label}: {item['status']}: {item['error']}")
     for digest in info["unfinished"]:
-        print(f"  {digest}: unfinished (redone by the next run)")
+        why = "being solved" if info["running_pid"] else "redone by the next run"
+        print(f"  {digest}: unfinished ({why})")
     for digest in info["other"]:
         print(f"  {digest}: not a point of the study's last run")
     return 0

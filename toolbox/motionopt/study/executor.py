@@ -289,6 +289,9 @@ def compose_summary(task: dict, result: dict | None, *, timed_out: bool = False,
     if result is not None and not result.get("ok") and result.get("traceback"):
         record["traceback"] = result["traceback"]
     for key, value in runner_summary.items():
-        if key not in record:
+        if key in record:  # e.g. the runner's own 'warm_start' (what it could use): kept, renamed
+            if key not in ("status", "error", "hash"):
+                record[f"runner_{key}"] = value
+        else:
             record[key] = value
     return record

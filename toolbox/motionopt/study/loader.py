@@ -295,8 +295,46 @@ def load_study(path: str | Path) -> Study:
         points.append(Point(ex.index, FrozenDict(ex.overrides), config, digest, ex.sources))
 
     swept = tuple(points[0].overrides) if points else ()
+    _check_selectors(base_config, smap, points, swept)
     return Study(path=path, config=base_config, files=tuple(chain), sources=smap, points=tuple(points),
                  swept=swept, external_paths=tuple(external.values()))
+
+
+def parse_selector(text: str) -> dict:
+    """'friction.enabled=false, friction.c_r=10' -> {'friction.enabled': False, 'friction.c_r': 10}."""
+    import yaml
+
+    out = {}
+    for part in text.split(","):
+        key, sep, value = part.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"cannot parse '{part.strip()}' (expected path=value)")
+        try:
+            out[key.strip()] = yaml.safe_load(value.strip())
+        except yaml.YAMLError:
+            out[key.strip()] = value.strip()
+    return out
+
+
+def _check_selectors(config: StudyConfig, smap: SourceMap, points, swept) -> None:
+    """dashboard.compare_with entries with '=' must select at least one point of the sweep."""
+    for i, item in enumerate(config.dashboard.compare_with):
+        if "=" not in item:
+            continue
+        path = ("dashboard", "compare_with", i)
+        try:
+            selector = parse_selector(item)
+        except ValueError as exc:
+            raise located_error(smap, path, str(exc)) from None
+        for key in selector:
+            if key not in swept:
+                hint = get_close_matches(key, list(swept), n=1)
+                extra = (f" (did you mean '{hint[0]}'?)" if hint else
+                         f" (expected one of: {', '.join(swept)})" if swept else " (the study has no sweep)")
+                raise located_error(smap, path, f"'{key}' is not a swept parameter{extra}")
+        if not any(all(_canon(p.overrides[k]) == _canon(v) for k, v in selector.items()) for p in points):
+            raise located_error(smap, path, f"no sweep point has {item} (expected a selector "
+                                "matching at least one point)")
 
 
 def _canon(value) -> str:

@@ -74,7 +74,8 @@ class Progress:
             self._emit(self.line())
 
     def finished(self, point, record: dict) -> None:
-        self.running = max(0, self.running - 1)
+        """A point has finished (the caller has already lowered `running` when it collected it)."""
+        self.running = max(0, self.running)
         self.done += 1
         status = record.get("status", "?")
         if status in ("failed", "timeout"):

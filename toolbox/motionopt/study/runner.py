@@ -170,6 +170,7 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
             in_flight: dict = {}
             last_table = 0.0
             try:
+                finished: list = []
                 while pending or in_flight:
                     while pending and len(in_flight) < pool.capacity:
                         point = pending.pop(0)
@@ -179,6 +180,9 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
                         task["env"] = dict(pool.env or {})
                         in_flight[pool.executor.submit(execute_point, task)] = point
                         prog.started(point)
+                    for point, record in finished:  # after refilling: the running count is current
+                        prog.finished(point, record)
+                    finished = []
                     done, _ = cf.wait(list(in_flight), timeout=1.0, return_when=cf.FIRST_COMPLETED)
                     for fut in done:
                         point = in_flight.pop(fut)
@@ -190,10 +194,13 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
                             report.records[point.hash] = record
                             if not record.get("skipped"):
                                 report.ran.append(point.hash)
-                        prog.finished(point, record)
+                        prog.running -= 1
+                        finished.append((point, record))
                     if done and time.monotonic() - last_table > TABLE_PERIOD:
                         store.write_tables()
                         last_table = time.monotonic()
+                for point, record in finished:
+                    prog.finished(point, record)
             except BaseException:
                 kill_all()
                 for fut in in_flight:

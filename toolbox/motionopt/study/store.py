@@ -222,6 +222,8 @@ def table_rows(summaries: list[dict]) -> tuple[list[str], list[dict]]:
     rows = []
     for s in summaries:
         row = {c: s.get(c) for c in LEAD_COLUMNS + RESULT_COLUMNS + TRAIL_COLUMNS}
+        if row["objective"] is None and isinstance(s.get("criterion"), (int, float)):
+            row["objective"] = s["criterion"]  # the optimizer's name for the criterion's value
         for key in swept:
             row[key] = (s.get("overrides") or {}).get(key)
         crit = s.get("criteria") if isinstance(s.get("criteria"), dict) else {}
