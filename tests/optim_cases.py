@@ -1,0 +1,49 @@
+"""Small study configurations for the optimizer tests (resolved dicts, as the study layer gives)."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+from motionopt.study.loader import load_study
+
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
+
+
+def study_config(name: str, **overrides) -> dict:
+    """Resolved config of the first point of studies/<name>.yaml, with dotted-path overrides."""
+    config = copy.deepcopy(dict(load_study(STUDIES / f"{name}.yaml").points[0].resolved()))
+    config = _thaw(config)
+    for dotted, value in overrides.items():
+        target = config
+        keys = dotted.split(".")
+        for k in keys[:-1]:
+            target = target[k]
+        target[keys[-1]] = value
+    return config
+
+
+def _thaw(value):
+    if isinstance(value, dict):
+        return {k: _thaw(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_thaw(v) for v in value]
+    return value
+
+
+def rotor_config(D=1.0, T=0.5, n_coef=9, n_int=201) -> dict:
+    """Rest-to-rest rotation of a pure inertia in fixed time with the Joule criterion only."""
+    return {
+        "name": "rotor_closed_form", "robot": "rotor",
+        "motion": {"duration": T, "free_time": False, "contacts": [],
+                   "initial_posture": {"joints": {"spin": 0.0}},
+                   "final_posture": {"joints": {"spin": D}},
+                   "rest_start": True, "rest_end": True, "rest_order": 1},
+        "discretization": {"degree": 3, "coefficients": n_coef, "integration_points": n_int,
+                           "constraint_points": 5, "convex_hull_limits": True,
+                           "refinement": {"enabled": False}},
+        "friction": {"enabled": False, "c_r": 100.0},
+        "criteria": [{"type": "energy", "power": "signed"}],
+        "constraints": [{"type": "joint_limits"}, {"type": "speed_limits"}],
+        "solver": {"hessian": "exact", "compile": False, "tol": 1e-10, "max_iter": 100},
+    }
