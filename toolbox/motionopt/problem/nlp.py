@@ -72,6 +72,9 @@ def make_groups(problem: MotionProblem, s_int: np.ndarray, s_con: np.ndarray) ->
         points.setdefault(key(s), {"s": float(s), "w": 0.0, "con": False, "inst": None})["con"] = True
     for s in instants:
         points.setdefault(key(s), {"s": float(s), "w": 0.0, "con": False, "inst": None})["inst"] = float(s)
+    if any(b.every_point for b in terms.blocks):  # closure equalities hold at integration points too
+        for p in points.values():
+            p["con"] = True
     by_sig: dict = {}
     for p in sorted(points.values(), key=lambda p: p["s"]):
         sig = (p["con"], None if p["inst"] is None else key(p["inst"]))

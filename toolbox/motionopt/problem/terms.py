@@ -59,6 +59,7 @@ class Block:
     limit: np.ndarray
     at: tuple[float, ...] | None = None
     labels: tuple[str, ...] = ()
+    every_point: bool = False  # also at integration points (closure of extra contacts)
 
 
 @dataclass(frozen=True)
@@ -378,4 +379,4 @@ def closure_blocks(ctx, terms: Terms):
 
         terms.blocks.append(Block(f"closure:{cname}", "contact_closure", expr, np.zeros(6), np.zeros(6),
                                   np.array([1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3]),
-                                  labels=("x", "y", "z", "rx", "ry", "rz")))
+                                  labels=("x", "y", "z", "rx", "ry", "rz"), every_point=True))
