@@ -268,3 +268,30 @@ def test_paths_outside_the_study_tree_are_reported(tmp_path):
     assert fields["dashboard.compare_with[0]"].resolved == (tmp_path.parent / "elsewhere" / "run").resolve()
     # A robot under models/ is inside: not reported.
     assert "robot" not in fields
+
+
+STUDIES = sorted((Path(__file__).resolve().parents[1] / "studies").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", STUDIES, ids=[p.name for p in STUDIES])
+def test_every_study_of_the_repository_validates(path):
+    study = load_study(path)
+    robots = check_robot_names(study)
+    pytest.importorskip("motionopt.problem.build")
+    from motionopt.study.commands import _build_points
+
+    _build_points(study, robots)  # the optimizer's own checks (FieldError), no solve
+
+
+def test_field_errors_of_the_optimizer_are_located_by_validate_build(tmp_path):
+    pytest.importorskip("motionopt.problem.build")
+    from motionopt.study.commands import _build_points
+
+    path = _write(tmp_path, BASE.replace("initial_posture: crouch",
+                                         "initial_posture: {from: crouch, joints: {left_knee: 50.0}}"))
+    study = load_study(path)
+    robots = check_robot_names(study)  # names are fine: only the optimizer knows the limits
+    with pytest.raises(StudyError) as info:
+        _build_points(study, robots)
+    message = str(info.value)
+    assert message.startswith(f"{path}:6: motion.initial_posture") and "left_knee" in message

@@ -37,6 +37,9 @@ def register(subparsers) -> None:
                     "Each problem is one line 'file:line: field: message'; exit 2 if any.",
         epilog="Example: motionopt validate studies/kick.yaml --json")
     p.add_argument("study", metavar="STUDY", help="study YAML file")
+    p.add_argument("--build", action="store_true",
+                   help="also build each point's optimization problem (no solve), to catch what only "
+                        "the optimizer checks")
     p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
     p.set_defaults(func=validate)
 
@@ -117,7 +120,9 @@ def validate(args: argparse.Namespace) -> int:
 
     try:
         study = load_study(args.study)
-        check_robot_names(study)
+        robots = check_robot_names(study)
+        if getattr(args, "build", False):
+            _build_points(study, robots)
     except StudyError as exc:
         problems = [str(p) for p in exc.problems]
     except UserError as exc:
@@ -152,6 +157,25 @@ def validate(args: argparse.Namespace) -> int:
     for ext in study.external_paths:
         print(f"  note: {ext.describe()}")
     return 0
+
+
+def _build_points(study, robots) -> None:
+    """Build every point's problem with the optimizer; its FieldErrors become located problems."""
+    from ..errors import FieldError
+    from ..problem.build import build_problem
+    from .diagnostics import StudyError
+
+    problems, seen = [], set()
+    for point in study.points:
+        try:
+            build_problem(point.resolved(), robot=robots[point.config.robot])
+        except FieldError as exc:
+            err = study.locate(exc, point)
+            if str(err) not in seen:
+                seen.add(str(err))
+                problems.append(err)
+    if problems:
+        raise StudyError(problems)
 
 
 def status(args: argparse.Namespace) -> int:

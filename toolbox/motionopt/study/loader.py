@@ -228,16 +228,15 @@ def _resolve_robot(value: str, base: Path, smap: SourceMap, note) -> str:
     """A bare name under models/ stays a name; a path becomes the absolute robot folder."""
     models = models_dir()
     looks_like_path = "/" in value or value.endswith((".yaml", ".yml")) or value.startswith(".")
-    local = (base / value)
-    for candidate in (local,):
-        if candidate.is_file() and candidate.name.endswith((".yaml", ".yml")):
-            resolved = candidate.resolve().parent
-            note(("robot",), value, resolved)
-            return str(resolved)
-        if (candidate / "robot.yaml").is_file() and (looks_like_path or not (models / value / "robot.yaml").is_file()):
-            resolved = candidate.resolve()
-            note(("robot",), value, resolved)
-            return str(resolved)
+    local = base / value
+    if local.is_file() and local.name.endswith((".yaml", ".yml")):
+        resolved = local.resolve().parent
+        note(("robot",), value, resolved)
+        return str(resolved)
+    if (local / "robot.yaml").is_file() and (looks_like_path or not (models / value / "robot.yaml").is_file()):
+        resolved = local.resolve()
+        note(("robot",), value, resolved)
+        return str(resolved)
     if not looks_like_path and (models / value / "robot.yaml").is_file():
         return value
     known = sorted(d.name for d in models.iterdir() if (d / "robot.yaml").is_file()) if models.is_dir() else []

@@ -85,7 +85,8 @@ class Progress:
         else:
             wall = record.get("wall_seconds")
             took = f" in {_duration(wall)}" if isinstance(wall, (int, float)) else ""
-            self._emit(f"  {point.hash} {status}{took} ({point.label}) | {self.line()}")
+            label = f" ({point.label})" if point.overrides else ""
+            self._emit(f"  {point.hash} {status}{took}{label} | {self.line()}")
 
     def close(self) -> None:
         if self.tty:
