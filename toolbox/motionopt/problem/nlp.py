@@ -72,16 +72,14 @@ def make_groups(problem: MotionProblem, s_int: np.ndarray, s_con: np.ndarray) ->
         points.setdefault(key(s), {"s": float(s), "w": 0.0, "con": False, "inst": None})["con"] = True
     for s in instants:
         points.setdefault(key(s), {"s": float(s), "w": 0.0, "con": False, "inst": None})["inst"] = float(s)
-    if any(b.every_point for b in terms.blocks):  # closure equalities hold at integration points too
-        for p in points.values():
-            p["con"] = True
     by_sig: dict = {}
     for p in sorted(points.values(), key=lambda p: p["s"]):
         sig = (p["con"], None if p["inst"] is None else key(p["inst"]))
         by_sig.setdefault(sig, []).append(p)
     groups = []
     for (con, inst), pts in by_sig.items():
-        blocks = [b for b in terms.blocks if (con and b.at is None)
+        # every_point blocks (closure of extra contacts) hold at every point of every grid
+        blocks = [b for b in terms.blocks if b.every_point or (con and b.at is None)
                   or (inst is not None and b.at and any(abs(a - inst) < _KEY for a in b.at))]
         endpoints = [e for e in terms.endpoints if inst is not None and abs(e.s - inst) < _KEY]
         g = Group(s=np.array([p["s"] for p in pts]), w=np.array([p["w"] for p in pts]), con=con,
