@@ -184,10 +184,11 @@ def _inside(path: Path, roots) -> bool:
     return False
 
 
-def _resolve_paths(raw: dict, smap: SourceMap, study_dir: Path, external: dict) -> dict:
-    """Copy of `raw` with robot / warm_start / compare_with folders made absolute (names kept)."""
+def _resolve_paths(raw: dict, smap: SourceMap, study_dir: Path, external: dict, *,
+                   in_place: bool = False) -> dict:
+    """`raw` (a copy unless in_place) with robot / warm_start / compare_with made absolute (names kept)."""
     roots = (study_dir.resolve(), models_dir())
-    out = copy.deepcopy(raw)
+    out = raw if in_place else copy.deepcopy(raw)
 
     def origin_dir(path):
         doc, _ = smap.origin(path)
@@ -279,7 +280,7 @@ def load_study(path: str | Path) -> Study:
     for ex in expand(base_raw, smap, StudyConfig):
         label = point_label(ex.overrides)
         note = f" (sweep point {ex.index + 1}: {label})" if ex.overrides else ""
-        raw = _resolve_paths(ex.raw, ex.sources, study_dir, external) if ex.overrides else ex.raw
+        raw = _resolve_paths(ex.raw, ex.sources, study_dir, external, in_place=True) if ex.overrides else ex.raw
         config = _validate(raw, ex.sources, note)
         digest = point_hash(config.resolved_dict())
         if digest in by_hash:
