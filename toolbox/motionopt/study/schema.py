@@ -287,8 +287,16 @@ class RegularizationCriterion(Criterion):
     type: Literal["regularization"]
 
 
+class PostureDeviationCriterion(Criterion):
+    """Squared distance of the joints to a posture (the static posture solver's criterion)."""
+
+    type: Literal["posture_deviation"]
+    posture: Optional[Name] = None  # default: motion.initial_posture
+
+
 CriterionSpec = Annotated[
-    Union[EnergyCriterion, TimeCriterion, BodySpeedCriterion, RegularizationCriterion],
+    Union[EnergyCriterion, TimeCriterion, BodySpeedCriterion, RegularizationCriterion,
+          PostureDeviationCriterion],
     Field(discriminator="type"),
 ]
 
@@ -400,7 +408,8 @@ ConstraintSpec = Annotated[
 ]
 
 CRITERION_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
-                   (EnergyCriterion, TimeCriterion, BodySpeedCriterion, RegularizationCriterion)}
+                   (EnergyCriterion, TimeCriterion, BodySpeedCriterion, RegularizationCriterion,
+                    PostureDeviationCriterion)}
 CONSTRAINT_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
                     (JointLimitsConstraint, SpeedLimitsConstraint, VoltageLimitsConstraint,
                      TorqueLimitsConstraint, ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
@@ -482,6 +491,27 @@ def _folder_name(v: str) -> str:
 
 
 
+class PostureTarget(Model):
+    """Where a body must be in a solved posture: world position (some axes) and/or orientation."""
+
+    frame: Name
+    position: Optional[Vec3] = None
+    axes: Name = "xyz"
+    orientation: Optional[Vec3] = None  # roll, pitch, yaw [rad]
+
+
+class SolvedPosture(Model):
+    """A statically stable posture found by optimisation (the paper pre-computes the lift's):
+    closest to `from` with the centre of pressure inside the supports, torques within limits and
+    the targets met. Motions refer to it by name in initial_posture / final_posture."""
+
+    from_: Name = Field(alias="from")
+    contacts: Optional[tuple[Name, ...]] = None  # default: motion.contacts
+    targets: tuple[PostureTarget, ...] = ()
+    fixed_joints: Map(FixedValue) = Field(default_factory=lambda: FrozenDict())
+    torque_scale: Positive = 0.8  # static torques within this fraction of u_max
+
+
 class StudyConfig(Model):
     """One study (its `extends` already merged): a motion problem, or a sweep of them."""
 
@@ -493,6 +523,7 @@ class StudyConfig(Model):
     friction: Friction = Friction()
     criteria: Annotated[tuple[CriterionSpec, ...], Field(min_length=1)]
     constraints: tuple[ConstraintSpec, ...] = ()
+    postures: Map(SolvedPosture) = Field(default_factory=lambda: FrozenDict())
     solver: Solver = Solver()
     post: Post = Post()
     exports: Exports = Exports()
