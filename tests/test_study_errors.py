@@ -295,3 +295,18 @@ def test_field_errors_of_the_optimizer_are_located_by_validate_build(tmp_path):
         _build_points(study, robots)
     message = str(info.value)
     assert message.startswith(f"{path}:6: motion.initial_posture") and "left_knee" in message
+
+
+def test_postures_solved_by_the_study_are_known_names(tmp_path):
+    from motionopt.study.schema import StudyConfig
+
+    if "postures" not in StudyConfig.model_fields:
+        pytest.skip("the schema has no study-level postures")
+    text = BASE.replace("initial_posture: crouch", "initial_posture: ready") + (
+        "postures:\n  ready:\n    from: crouch\n    targets:\n      - {frame: hnad, position: [0.1, 0, 0.4]}\n")
+    path = _write(tmp_path, text)
+    with pytest.raises(StudyError) as info:
+        check_robot_names(load_study(path))
+    _check(str(info.value), path, 13, "postures.ready.targets[0].frame", "did you mean 'hand'?")
+    path.write_text(text.replace("hnad", "hand"))
+    check_robot_names(load_study(path))  # 'ready' is a posture of the study, not of the robot

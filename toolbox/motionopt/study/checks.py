@@ -19,7 +19,8 @@ def _robot_checks(config, robot) -> list[tuple[tuple, str]]:
     out = []
     joints = list(robot.joint_names)
     contacts = list(robot.contacts)
-    postures = list(robot.postures)
+    solved = dict(getattr(config, "postures", None) or {})  # postures the study solves for itself
+    postures = list(robot.postures) + [name for name in solved if name not in robot.postures]
     frames = [f.name for f in robot.model.frames]
 
     def joint(path, name):
@@ -29,6 +30,20 @@ def _robot_checks(config, robot) -> list[tuple[tuple, str]]:
     def frame(path, name):
         if not robot.model.existFrame(str(name)):
             out.append((path, f"unknown frame '{name}' for robot '{robot.name}'" + suggest(name, frames, listing=False)))
+
+    for pname, spec in solved.items():
+        base = getattr(spec, "from_", None)
+        if base is not None and base not in robot.postures:
+            out.append((("postures", pname, "from"), f"unknown posture '{base}' for robot '{robot.name}'"
+                        + suggest(base, list(robot.postures))))
+        for i, c in enumerate(getattr(spec, "contacts", None) or ()):
+            if c not in contacts:
+                out.append((("postures", pname, "contacts", i), f"unknown contact '{c}' for robot "
+                            f"'{robot.name}'" + suggest(c, contacts)))
+        for i, target in enumerate(getattr(spec, "targets", None) or ()):
+            frame(("postures", pname, "targets", i, "frame"), target.frame)
+        for name in getattr(spec, "fixed_joints", None) or {}:
+            joint(("postures", pname, "fixed_joints", name), name)
 
     m = config.motion
     if robot.floating_base and not m.contacts:
