@@ -18,7 +18,6 @@ import typing
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import UserError
 from .diagnostics import (SourceMap, _is_model, _is_union, _split, field_name, field_type, located_error,
                           model_keys, suggest)
 
