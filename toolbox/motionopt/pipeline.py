@@ -125,7 +125,15 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
     progress = _Tee(out_dir / "solve.log", os.environ.get(PROGRESS_ENV) == "1")
     t0 = time.perf_counter()
     try:
-        problem = build_problem(config)
+        from .errors import SolverFailure
+        from .posture import resolve_postures
+
+        try:
+            motion_config, posture_summaries = resolve_postures(config, progress)
+        except SolverFailure as exc:
+            return {"status": "failed", "solver_status": "posture", "error": str(exc),
+                    "iterations": 0, "criterion": None, "final_time": None}
+        problem = build_problem(motion_config)
         warm_x = None
         if warm_start:
             try:
@@ -152,6 +160,7 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
             "constraint_points": len(s_con),
             "dense_points": ver.n_dense,
             "warm_start": str(warm_start) if warm_x is not None else None,
+            "postures": posture_summaries,
             **ver.energy,
         }
         _downstream(problem, outcome, config, out_dir, summary, progress)

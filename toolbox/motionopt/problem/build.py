@@ -70,6 +70,15 @@ class _Context:
             raise FieldError(path, f"unknown joint '{name}' for robot '{self.robot.name}'{extra}")
         return self.robot.joint_names.index(name)
 
+    def posture_joints(self, name, path) -> np.ndarray:
+        """Joint values of a named robot posture (or the initial one when name is None)."""
+        if name is None:
+            return self.initial_q[self.robot.q_index]
+        if name not in self.robot.postures:
+            known = ", ".join(self.robot.postures) or "none"
+            raise FieldError(path, f"robot '{self.robot.name}' has no posture '{name}' (known: {known})")
+        return self.robot.postures[name][self.robot.q_index]
+
     def reference_frame_placement(self, fid: int, which: str):
         import pinocchio as pin
 
@@ -93,7 +102,36 @@ def _posture(robot: RobotModel, spec, path, ctx_joint) -> np.ndarray:
     q = robot.postures[base].copy() if base in robot.postures else pin.neutral(robot.model)
     for name, value in (spec.get("joints") or {}).items():
         q[robot.q_index[ctx_joint(name, path + ("joints", name))]] = float(value)
+    pose = spec.get("base") or {}
+    if robot.floating_base and pose:
+        if pose.get("position") is not None:
+            q[:3] = np.asarray(pose["position"], float)
+        if pose.get("orientation") is not None:
+            R = pin.rpy.rpyToMatrix(*[float(a) for a in pose["orientation"]])
+            q[3:7] = pin.Quaternion(R).coeffs()
     return q
+
+
+def base_from_support(robot: RobotModel, q: np.ndarray, fid: int, oMf) -> np.ndarray:
+    """q with the free-flyer placed so that frame `fid` is at oMf: oMb = oMf * bMf(q)^-1."""
+    import pinocchio as pin
+
+    q = q.copy()
+    q[:7] = pin.SE3ToXYZQUAT(pin.SE3.Identity())
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    q[:7] = pin.SE3ToXYZQUAT(oMf * data.oMf[fid].inverse())
+    return q
+
+
+def _level(placement, z_surf: float):
+    """The placement flat on the ground z = 0 (sole surface), keeping its x, y and heading."""
+    import pinocchio as pin
+
+    yaw = float(np.arctan2(placement.rotation[1, 0], placement.rotation[0, 0]))
+    p = placement.translation.copy()
+    p[2] = z_surf
+    return pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), p)
 
 
 def build_problem(config: dict, *, base_dir: Path | None = None,
@@ -135,14 +173,14 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     init_spec = motion.get("initial_posture") or (next(iter(robot.postures)) if robot.postures else
                                                   {"joints": {}})
     q_init = _posture(robot, init_spec, ("motion", "initial_posture"), joint_of)
-    placements = world_placements(robot, q_init, tuple(contacts))
     if robot.floating_base:
-        # put the initial posture in the world frame where the support sits on the ground
+        # the world: the support sole flat on the ground z = 0 where the initial posture puts it
+        support = robot.contacts[contacts[0]]
         data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, q_init)
-        oMf = data.oMf[robot.contacts[contacts[0]].frame_id]
-        shift = placements[contacts[0]].translation - oMf.translation
-        q_init[:3] = q_init[:3] + shift
+        oMs = _level(data.oMf[support.frame_id], support.sole.z_surf)
+        q_init = base_from_support(robot, q_init, support.frame_id, oMs)
+    placements = world_placements(robot, q_init, tuple(contacts))
 
     final_spec = motion.get("final_posture", "initial")
     if final_spec == "initial":
@@ -151,7 +189,9 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
         q_final = q_init.copy()
     else:
         q_final = _posture(robot, final_spec, ("motion", "final_posture"), joint_of)
-        q_final[:7] = q_init[:7] if robot.floating_base else q_final[:7]
+        if robot.floating_base:
+            q_final = base_from_support(robot, q_final, robot.contacts[contacts[0]].frame_id,
+                                         placements[contacts[0]])
 
     fixed = {}
     for name, value in (motion.get("fixed_joints") or {}).items():

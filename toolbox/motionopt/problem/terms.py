@@ -166,6 +166,14 @@ def _regularization(spec, ctx, path, terms):
                                       float(spec.get("weight", 1e-6)), per_time=False))
 
 
+@criterion("posture_deviation")
+def _posture_deviation(spec, ctx, path, terms):
+    """Squared distance of the joints to a posture, integrated over s (static posture solver)."""
+    q_ref = ca.DM(ctx.posture_joints(spec.get("posture"), path + ("posture",)))
+    terms.integrands.append(Integrand(_name(spec), lambda pt: ca.sumsqr(pt.q - q_ref),
+                                      float(spec.get("weight", 1.0)), per_time=False))
+
+
 # ---------------------------------------------------------------------------------------------
 # Constraints: physical limits
 
@@ -379,4 +387,4 @@ def closure_blocks(ctx, terms: Terms):
 
         terms.blocks.append(Block(f"closure:{cname}", "contact_closure", expr, np.zeros(6), np.zeros(6),
                                   np.array([1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3]),
-                                  labels=("x", "y", "z", "rx", "ry", "rz"), every_point=True))
+                                  labels=("x", "y", "z", "rx", "ry", "rz")))

@@ -1,0 +1,67 @@
+# Talos lifts an 8 kg object (seed paper, section 4.1): double support; the object's weight is added
+# to the hands (4 kg each); the legs and torso move in the sagittal plane (lateral joints fixed);
+# the initial (grasp) and final (lifted) postures are pre-computed as statically stable postures.
+# 15 coefficients, 121 integration points, 25 constraint points, as in the paper.
+name: lift
+description: Talos lifts an 8 kg object from knee height to chest height, both feet on the ground
+robot: talos
+postures:
+  grasp:
+    from: half_sitting
+    targets:
+      - {frame: gripper_left_base_link, position: [0.40, 0.0, 0.45], axes: xz}
+      - {frame: gripper_right_base_link, position: [0.40, 0.0, 0.45], axes: xz}
+  lifted:
+    from: half_sitting
+    targets:
+      - {frame: gripper_left_base_link, position: [0.40, 0.0, 1.00], axes: xz}
+      - {frame: gripper_right_base_link, position: [0.40, 0.0, 1.00], axes: xz}
+motion:
+  duration: 1.6
+  free_time: true
+  duration_bounds: [0.8, 3.0]
+  contacts: [right_foot, left_foot]
+  initial_posture: grasp
+  final_posture: lifted
+  rest_start: true
+  rest_end: true
+  extra_masses:
+    - {frame: gripper_left_base_link, mass: 4.0}
+    - {frame: gripper_right_base_link, mass: 4.0}
+  fixed_joints:           # sagittal plane: hip yaw and roll, ankle roll, torso yaw, head
+    leg_left_1_joint: initial
+    leg_left_2_joint: initial
+    leg_left_6_joint: initial
+    leg_right_1_joint: initial
+    leg_right_2_joint: initial
+    leg_right_6_joint: initial
+    torso_1_joint: initial
+    head_1_joint: initial
+    head_2_joint: initial
+discretization:
+  degree: 3
+  coefficients: 15
+  integration_points: 121
+  constraint_points: 25
+  dense_factor: 10
+  refinement: {enabled: true, tolerance: 0.01, max_rounds: 3}
+friction:
+  enabled: true
+  c_r: 100.0
+criteria:
+  - {type: energy, power: signed}
+constraints:
+  - {type: joint_limits}
+  - {type: speed_limits}
+  - {type: voltage_limits}
+  - {type: torque_limits}
+  - {type: contact_stability}
+solver:
+  hessian: exact
+  compile: false
+  max_iter: 1000
+  time_limit: 3600
+post:
+  rate: 200.0
+exports:
+  formats: [csv, fmu2]

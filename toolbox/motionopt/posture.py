@@ -1,0 +1,126 @@
+"""Static posture solver: statically stable initial/final configurations, as the paper pre-computes
+for the lift.
+
+A posture is solved as a motion held still: a cubic B-spline with four coefficients all tied (rest
+at both ends), so one constant configuration; its criterion is the distance to a reference posture,
+its constraints the joint limits, static torques within a fraction of u_max, contact stability of
+the static wrenches (the extra contacts' wrenches are unknowns), and the study's targets.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from .errors import FieldError
+
+
+def posture_study(config: dict, name: str) -> dict:
+    """The static sub-study (resolved dict) that finds posture `name` of config['postures']."""
+    postures = config.get("postures") or {}
+    if name not in postures:
+        raise FieldError(("postures",), f"no solved posture '{name}'")
+    spec = postures[name]
+    motion = config["motion"]
+    contacts = list(spec.get("contacts") or motion.get("contacts") or [])
+    fixed = {**(motion.get("fixed_joints") or {}), **(spec.get("fixed_joints") or {})}
+    constraints = [c for c in config.get("constraints") or [] if c["type"] == "joint_limits"] or \
+        [{"type": "joint_limits", "name": "joint_limits"}]
+    constraints = copy.deepcopy(constraints)
+    constraints.append({"type": "torque_limits", "name": "static_torques",
+                        "scale": float(spec.get("torque_scale", 0.8))})
+    stability = [c for c in config.get("constraints") or [] if c["type"] == "contact_stability"]
+    cs = copy.deepcopy(stability[0]) if stability else {"type": "contact_stability", "name": "contact_stability"}
+    cs["contacts"] = None
+    constraints.append(cs)
+    for k, target in enumerate(spec.get("targets") or []):
+        if target.get("position") is not None:
+            constraints.append({"type": "body_position", "name": f"target_{k}_position",
+                                "frame": target["frame"], "at": [0.0], "position": list(target["position"]),
+                                "axes": target.get("axes", "xyz")})
+        if target.get("orientation") is not None:
+            constraints.append({"type": "body_orientation", "name": f"target_{k}_orientation",
+                                "frame": target["frame"], "at": [0.0],
+                                "orientation": list(target["orientation"])})
+    solver = dict(config.get("solver") or {})
+    solver["hessian"] = "exact"
+    return {
+        "name": f"{config['name']}-posture-{name}", "robot": config["robot"],
+        "motion": {"duration": 1.0, "free_time": False, "contacts": contacts,
+                   "initial_posture": spec["from"], "free_initial": True, "final_posture": "initial",
+                   "rest_start": True, "rest_end": True, "rest_order": 2,
+                   "extra_masses": copy.deepcopy(motion.get("extra_masses") or []),
+                   "fixed_joints": fixed},
+        "discretization": {"degree": 3, "coefficients": 4, "integration_points": 2,
+                           "constraint_points": 2, "dense_factor": 1, "convex_hull_limits": True,
+                           "refinement": {"enabled": False}},
+        "friction": {"enabled": False, "c_r": 100.0},
+        "criteria": [{"type": "posture_deviation", "name": "posture_deviation",
+                      "posture": spec["from"], "weight": 1.0}],
+        "constraints": constraints,
+        "solver": solver,
+    }
+
+
+def solve_posture(config: dict, name: str, progress=None):
+    """(posture spec usable as initial/final_posture, summary dict) for posture `name`."""
+    from .problem.build import build_problem
+    from .solve import solve
+    from .verify import verify
+
+    static = posture_study(config, name)
+    try:
+        problem = build_problem(static)
+    except FieldError as exc:
+        raise FieldError(("postures", name) + _inner_path(exc.path), exc.message) from None
+    out = solve(problem, np.linspace(0.0, 1.0, 2), options=static["solver"], progress=progress,
+                label=f"[posture {name}] ")
+    ver = verify(problem, out.solution, dense_factor=1)
+    robot = problem.robot
+    q = out.solution.joints(np.array([0.0]))[0][0]
+    joints = {j: float(v) for j, v in zip(robot.joint_names, q)}
+    spec = {"from": config["postures"][name]["from"], "joints": joints}
+    if robot.floating_base:  # keep the world of the static solve: where its support foot is
+        import pinocchio as pin
+
+        from .problem.build import base_from_support
+
+        setup = problem.setup
+        q_full = base_from_support(robot, robot.configuration(q), robot.contacts[setup.support].frame_id,
+                                    setup.support_placement)
+        spec["base"] = {"position": [float(v) for v in q_full[:3]],
+                        "orientation": [float(v) for v in pin.rpy.matrixToRpy(
+                            pin.Quaternion(q_full[3:7]).toRotationMatrix())]}
+    summary = {"status": out.status, "solver_status": out.solver_status, "iterations": out.iterations,
+               "deviation": out.criterion, "max_constraint_violation_dense": ver.max_violation,
+               "violations_dense": ver.families, "joints": joints}
+    return spec, summary
+
+
+def _inner_path(path: tuple) -> tuple:
+    # errors in the static sub-study point at its own fields; keep the meaningful tail
+    return tuple(path[1:]) if path and path[0] in ("constraints", "criteria") else tuple(path)
+
+
+def resolve_postures(config: dict, progress=None) -> tuple[dict, dict]:
+    """Copy of `config` whose initial/final postures that name solved postures are replaced by
+    their solutions; plus {name: summary}. A posture that does not converge is a SolverFailure."""
+    from .errors import SolverFailure
+
+    motion = config["motion"]
+    names = [n for n in (motion.get("initial_posture"), motion.get("final_posture"))
+             if isinstance(n, str) and n in (config.get("postures") or {})]
+    if not names:
+        return config, {}
+    config = copy.deepcopy(config)
+    summaries = {}
+    for name in dict.fromkeys(names):
+        spec, summary = solve_posture(config, name, progress)
+        summaries[name] = summary
+        if summary["status"] != "converged":
+            raise SolverFailure(f"posture '{name}' did not converge ({summary['solver_status']})")
+        for key in ("initial_posture", "final_posture"):
+            if config["motion"].get(key) == name:
+                config["motion"][key] = spec
+    return config, summaries
