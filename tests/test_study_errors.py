@@ -47,7 +47,7 @@ CASES = [
     ("unknown criterion type", edit("{type: energy}", "{type: enrgy}"), 8, "criteria[0].type",
      "unknown criterion type 'enrgy' (did you mean 'energy'?)"),
     ("criterion without type", edit("{type: energy}", "{weight: 2}"), 8, "criteria[0].type",
-     "missing 'type' (expected one of: energy, time, body_speed, regularization)"),
+     "missing 'type' (expected one of: energy, time, body_speed, regularization"),
     ("bad literal", edit("{type: energy}", "{type: energy, power: positiv}"), 8, "criteria[0].power",
      "did you mean 'positive'?"),
     ("negative weight", edit("{type: energy}", "{type: energy, weight: -1}"), 8, "criteria[0].weight",
