@@ -18,6 +18,7 @@ from .errors import SolverFailure, UserError
 COMMAND_MODULES = (
     "motionopt.model.commands",
     "motionopt.study.commands",
+    "motionopt.problem.commands",
     "motionopt.export.commands",
     "motionopt.dashboard.commands",
 )
