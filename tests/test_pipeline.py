@@ -1,0 +1,87 @@
+"""The README's main job on the small kick: `motionopt run` writes a complete, readable run folder."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motionopt.reference import Reference
+from motionopt.solution import Solution
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(args, cwd, env=None):
+    return subprocess.run([sys.executable, "-m", "motionopt", *args], cwd=cwd, capture_output=True,
+                          text=True, env={**os.environ, **(env or {})}, timeout=900)
+
+
+@pytest.fixture(scope="module")
+def mini_kick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "mini_kick"
+    proc = _run(["run", str(ROOT / "studies" / "mini_kick.yaml"), "--out", str(out)], cwd=out.parent)
+    return proc, out
+
+
+def test_run_converges_and_writes_every_stage(mini_kick_run):
+    proc, out = mini_kick_run
+    assert proc.returncode == 0, proc.stderr
+    (point,) = [p for p in out.iterdir() if p.is_dir() and not p.name.startswith(".")]
+    summary = json.loads((point / "summary.json").read_text())
+    assert summary["status"] == "converged"
+    for key in ("solver_status", "iterations", "solve_seconds", "criterion", "final_time",
+                "max_constraint_violation_dense", "joule_losses", "friction_losses", "mechanical_work",
+                "violations_dense", "contact_drift", "dynamics_residual"):
+        assert key in summary, key
+    assert summary["max_constraint_violation_dense"] <= 0.01
+    for name in ("solution.npz", "reference.npz", "post.json", "config.yaml", "export/mini_kick.csv"):
+        assert (point / name).is_file(), name
+    sol = Solution.load(point / "solution.npz")
+    assert sol.T == pytest.approx(summary["final_time"])
+    ref = Reference.load(point / "reference.npz")
+    assert ref.t[-1] == pytest.approx(sol.T)
+    assert np.allclose(np.diff(ref.t), 1 / 200.0, atol=1e-3 / 200)  # default 200 Hz
+    q, _, _ = sol.joints(ref.t)
+    assert np.allclose(ref.q, q, atol=1e-12)
+    post = json.loads((point / "post.json").read_text())
+    assert "toppra" in post and "limits" in post
+    assert (out / "summary.csv").is_file()
+
+
+def test_rerun_resumes_without_solving(mini_kick_run):
+    proc, out = mini_kick_run
+    again = _run(["run", str(ROOT / "studies" / "mini_kick.yaml"), "--out", str(out)], cwd=out.parent)
+    assert again.returncode == 0
+    assert "0 solved now" in again.stderr + again.stdout or "already finished" in again.stderr + again.stdout
+
+
+def test_infeasible_study_is_recorded_and_exits_1(tmp_path):
+    study = tmp_path / "tight.yaml"
+    study.write_text(f"""
+name: tight
+robot: rotor
+motion:
+  duration: 0.5
+  contacts: []
+  initial_posture: {{joints: {{spin: 0.0}}}}
+  final_posture: {{joints: {{spin: 5.0}}}}
+  rest_order: 1
+discretization: {{coefficients: 7, integration_points: 21, constraint_points: 5}}
+friction: {{enabled: false}}
+criteria: [{{type: energy}}]
+constraints:
+  - {{type: joint_limits}}
+  - {{type: torque_limits, scale: 0.01}}
+solver: {{max_iter: 100}}
+exports: {{formats: []}}
+""")
+    proc = _run(["run", str(study), "--out", str(tmp_path / "out")], cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    (point,) = [p for p in (tmp_path / "out").iterdir() if p.is_dir() and not p.name.startswith(".")]
+    summary = json.loads((point / "summary.json").read_text())
+    assert summary["status"] in ("infeasible", "max_iterations", "failed")
