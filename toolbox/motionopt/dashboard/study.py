@@ -1,0 +1,48 @@
+"""The comparison dashboard of a sweep: one case per finished point, written next to the results.
+
+Studies with `dashboard.enabled` (kick_friction, friction_sweep) get `<study dir>/comparison.rrd`
+after their points finish; labels say what each point changed ("friction.enabled=false").
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .series import load_case
+
+
+def point_label(overrides: dict) -> str:
+    if not overrides:
+        return "result"
+    return ", ".join(f"{k}={_fmt(v)}" for k, v in overrides.items())
+
+
+def _fmt(v) -> str:
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def write_study_dashboard(study_dir: Path, points: list, robot, *, with_robot: bool = True) -> Path | None:
+    """`points`: (overrides dict, point folder) of the points to compare; those without a
+    reference (failed before post-processing) are skipped. Returns the .rrd path or None."""
+    from . import write_dashboard
+
+    cases, summaries = [], []
+    for overrides, folder in points:
+        folder = Path(folder)
+        if not (folder / "reference.npz").is_file():
+            continue
+        case = load_case(folder, point_label(overrides))
+        cases.append(case)
+        summary = {}
+        if (folder / "summary.json").is_file():
+            summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+        summaries.append(summary)
+    if not cases:
+        return None
+    return write_dashboard(cases, robot, Path(study_dir) / "comparison.rrd", summaries=summaries,
+                           with_robot=with_robot)
