@@ -160,15 +160,27 @@ def validate(args: argparse.Namespace) -> int:
 
 
 def _build_points(study, robots) -> None:
-    """Build every point's problem with the optimizer; its FieldErrors become located problems."""
+    """Build every point's problem with the optimizer; its FieldErrors become located problems.
+
+    Postures the study solves for itself (`postures:`) are not solved here: a motion naming one is
+    built from that posture's `from` posture instead (same field, same line for errors).
+    """
+    import copy
+
     from ..errors import FieldError
     from ..problem.build import build_problem
     from .diagnostics import StudyError
 
     problems, seen = [], set()
     for point in study.points:
+        config = copy.deepcopy(point.resolved())
+        solved = config.get("postures") or {}
+        for key in ("initial_posture", "final_posture"):
+            name = config["motion"].get(key)
+            if isinstance(name, str) and name in solved:
+                config["motion"][key] = solved[name]["from"]
         try:
-            build_problem(point.resolved(), robot=robots[point.config.robot])
+            build_problem(config, robot=robots[point.config.robot])
         except FieldError as exc:
             err = study.locate(exc, point)
             if str(err) not in seen:
