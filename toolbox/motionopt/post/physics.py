@@ -62,8 +62,9 @@ def friction_setup(reference, friction=None, c_r=None):
     """(friction on/off, c_r) from arguments, else reference.meta, else (True, 100)."""
     meta = reference.meta or {}
     friction = bool(meta.get("friction", True)) if friction is None else bool(friction)
-    c_r = float(meta.get("c_r", 100.0)) if c_r is None else float(c_r)
-    return friction, c_r
+    if c_r is None:  # meta records c_r = None when friction is off: any value is then unused
+        c_r = meta.get("c_r")
+    return friction, float(100.0 if c_r is None else c_r)
 
 
 def support_placement(robot, reference, k: int, support: str):
