@@ -85,3 +85,34 @@ exports: {{formats: []}}
     (point,) = [p for p in (tmp_path / "out").iterdir() if p.is_dir() and not p.name.startswith(".")]
     summary = json.loads((point / "summary.json").read_text())
     assert summary["status"] in ("infeasible", "max_iterations", "failed")
+
+
+def test_friction_comparison_writes_a_readable_dashboard(tmp_path):
+    """mini_kick_friction: both points converge and comparison.rrd holds both cases' energies,
+    equal to the points' own dense Pinocchio figures."""
+    from motionopt.dashboard.rerun_dashboard import read_rrd
+
+    out = tmp_path / "mkf"
+    proc = _run(["run", str(ROOT / "studies" / "mini_kick_friction.yaml"), "--out", str(out),
+                 "--workers", "2"], cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    rrd = out / "comparison.rrd"
+    assert rrd.is_file()
+    verify = subprocess.run([str(Path(sys.executable).parent / "rerun"), "rrd", "verify", str(rrd)],
+                            capture_output=True, text=True, timeout=120)
+    assert verify.returncode == 0, verify.stderr
+    data = read_rrd(rrd)
+    summaries = {}
+    for point in out.iterdir():
+        if (point / "summary.json").is_file():
+            s = json.loads((point / "summary.json").read_text())
+            summaries["true" if s["overrides"]["friction.enabled"] else "false"] = s
+    assert {s["status"] for s in summaries.values()} == {"converged"}
+    for flag, s in summaries.items():
+        times, values = data[f"/cases/friction_enabled_{flag}/energy/joule"]["Scalars:scalars"]
+        assert len(times) > 10
+        final = float(np.ravel(values[-1])[0])
+        # the dashboard integrates the 200 Hz reference, the summary the dense check: same motion
+        assert final == pytest.approx(s["joule_losses"], rel=0.02)
+    assert summaries["false"]["friction_losses"] == pytest.approx(0.0, abs=1e-9)
+    assert summaries["true"]["friction_losses"] > 0.1

@@ -404,9 +404,16 @@ def read_rrd(path: str | Path) -> dict[str, dict[str, tuple[np.ndarray, list]]]:
     from rerun.chunk import RrdReader
 
     out: dict[str, dict[str, list]] = {}
+    import pyarrow as pa
+
     for chunk in RrdReader(str(path)).stream():
-        batch = chunk.to_record_batch().to_pydict()
-        times = batch.get(paths.TIMELINE)
+        record = chunk.to_record_batch()
+        times = None
+        if paths.TIMELINE in record.schema.names:  # durations in ns: read as integers, not timedelta
+            col = record.column(paths.TIMELINE)
+            times = [None if v is None else v * 1e-9 for v in col.cast(pa.int64()).to_pylist()]
+            record = record.drop_columns([paths.TIMELINE])
+        batch = record.to_pydict()
         for name, values in batch.items():
             if name in (paths.TIMELINE, "rerun.controls.RowId") or name.startswith("log_"):
                 continue
@@ -414,7 +421,7 @@ def read_rrd(path: str | Path) -> dict[str, dict[str, tuple[np.ndarray, list]]]:
             for i, v in enumerate(values):
                 if v is None:
                     continue
-                tv = times[i].total_seconds() if times is not None else float("nan")
+                tv = times[i] if times is not None and times[i] is not None else float("nan")
                 rows.append((tv, v))
     result = {}
     for entity, comps in out.items():

@@ -159,6 +159,7 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
         coords = coordinates([dict(p.overrides) for p in study.points])
         if not todo:
             store.write_tables()
+            _comparison_dashboard(study, out, stream)
             report.executor = "none (nothing to run)"
             report.seconds = time.monotonic() - t0
             return report
@@ -209,8 +210,27 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
             finally:
                 prog.close()
         store.write_tables()
+        _comparison_dashboard(study, out, stream)
     report.seconds = time.monotonic() - t0
     return report
+
+
+def _comparison_dashboard(study: Study, out: Path, stream) -> None:
+    """With `dashboard.enabled`, the .rrd comparing the finished points, next to the results.
+    A dashboard that cannot be written is a warning: it never loses the solved points."""
+    if not study.config.dashboard.enabled:
+        return
+    stream = stream or sys.stderr
+    try:
+        from ..dashboard.study import write_study_dashboard
+        from ..model import load_robot
+
+        points = [(dict(p.overrides), out / p.hash) for p in study.points]
+        path = write_study_dashboard(out, points, load_robot(study.config.robot))
+        if path is not None:
+            print(f"[{study.name}] comparison dashboard: {path}", file=stream)
+    except (UserError, OSError, ValueError) as exc:
+        print(f"[{study.name}] comparison dashboard not written: {exc}", file=stream)
 
 
 def _outcome(fut, point: Point, store: StudyStore, study: Study) -> dict:
