@@ -242,7 +242,7 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     for j in range(robot.n_joints):
         for which, q in (("initial", q_init), ("final", q_final)):
             v = q[robot.q_index[j]]
-            if not lo[j] - 1e-9 <= v <= hi[j] + 1e-9 and not (which == "final" and final_spec == "free"):
+            if not lo[j] - 1e-6 <= v <= hi[j] + 1e-6 and not (which == "final" and final_spec == "free"):
                 field = "initial_posture" if which == "initial" else "final_posture"
                 raise FieldError(("motion", field), f"joint '{robot.joint_names[j]}' = {v:g} is outside "
                                  f"its limits [{lo[j]:g}, {hi[j]:g}]")
