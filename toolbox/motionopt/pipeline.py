@@ -155,6 +155,7 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
             "max_constraint_violation_dense": ver.max_violation,
             "violations_dense": ver.families,
             "contact_drift": ver.contact_drift,
+            "contact_drift_rotation": ver.contact_drift_rotation,
             "dynamics_residual": ver.dynamics_residual,
             "refinement_rounds": rounds,
             "constraint_points": len(s_con),

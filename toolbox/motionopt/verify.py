@@ -5,6 +5,8 @@ placements and velocities are recomputed with Pinocchio; every constraint family
 evaluated on those numbers and its worst violation is reported relative to its limit. Also reported:
 contact drift of the extra contacts, and the dynamics residual between the optimizer's torques and
 Pinocchio's. These figures, not the solver's own, are what `summary.json` calls violations.
+The closure of extra contacts is an equality of the formulation, not a limit: it holds at the
+constraint points and its error between them is reported as the contact drift (m and rad).
 """
 
 from __future__ import annotations
@@ -73,7 +75,8 @@ class Verification:
 
     families: dict = field(default_factory=dict)
     worst_points: dict = field(default_factory=dict)  # family -> list of s with violation > tol
-    contact_drift: float = 0.0
+    contact_drift: float = 0.0           # m: worst distance of an extra contact from its place
+    contact_drift_rotation: float = 0.0  # rad: worst rotation of an extra contact
     dynamics_residual: float = 0.0
     energy: dict = field(default_factory=dict)
     n_dense: int = 0
@@ -111,6 +114,8 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
                 for pt, s in zip(points, s_dense)]
         _record(out, cb.family, vals, tol)
     for b in terms.blocks:
+        if b.family == "contact_closure":  # an equality of the formulation, not a limit: see drift
+            continue
         if b.at:
             pts = [(PointNumeric(problem, sol, a * sol.T, data), a) for a in b.at]
         else:
@@ -121,12 +126,16 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
             vals.append((_violation(g, b.lb, b.ub, b.limit).max() if g.size else 0.0, s))
         _record(out, b.family, vals, tol)
     # contact drift of extra contacts (metres; closure equality is a family too)
-    drift = 0.0
+    drift, turn = 0.0, 0.0
     for c in problem.setup.extra_contacts:
         fid = robot.contacts[c].frame_id
-        p0 = problem.setup.contact_placements[c].translation
-        drift = max(drift, max(np.linalg.norm(pt.frame_placement(fid)[1] - p0) for pt in points))
-    out.contact_drift = float(drift)
+        M0 = problem.setup.contact_placements[c]
+        for pt in points:
+            R, p = pt.frame_placement(fid)
+            drift = max(drift, float(np.linalg.norm(p - M0.translation)))
+            turn = max(turn, float(np.linalg.norm(pin.log3(M0.rotation.T @ R))))
+    out.contact_drift = drift
+    out.contact_drift_rotation = turn
     if dyn_function is not None:
         res = 0.0
         u_max = robot.actuators.u_max
@@ -137,7 +146,6 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
             res = max(res, float(np.max(np.abs(y[: robot.n_joints] - pt.tau_m) / u_max)))
         out.dynamics_residual = res
     out.energy = energy_terms(points, s_dense * sol.T, robot)
-    del pin
     return out
 
 
