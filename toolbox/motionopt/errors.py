@@ -36,3 +36,11 @@ class FieldError(UserError):
         self.path = tuple(path)
         self.message = message
         super().__init__(message, field=dotted_path(self.path) or None)
+
+
+def did_you_mean(name, choices) -> str:
+    """' (did you mean 'x'?)' for the closest of `choices` to `name`, or ''."""
+    from difflib import get_close_matches
+
+    hint = get_close_matches(str(name), [str(c) for c in choices], n=1)
+    return f" (did you mean '{hint[0]}'?)" if hint else ""

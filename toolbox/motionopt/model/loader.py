@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import UserError
+from ..errors import UserError, did_you_mean
 from ..yamlio import Located, load_yaml
 from .packaged import package_root_for, packaged_file
 from .robot import Actuators, Contact, RobotModel, Sole
@@ -138,8 +138,7 @@ def load_robot(name_or_path: str | Path) -> RobotModel:
     for jname, value in locked.items():
         path = ("locked_joints", jname)
         if not full.existJointName(jname):
-            hint = get_close_matches(jname, list(full.names), n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            extra = did_you_mean(jname, list(full.names))
             raise doc.error(path, f"unknown joint '{jname}'{extra}")
         jid = full.getJointId(jname)
         if full.joints[jid].nq != 1:
@@ -196,8 +195,7 @@ def _load_actuators(doc, spec, model, joint_names, v_index) -> Actuators:
         raise doc.error(("joints",), "must be a mapping joint-name -> parameters")
     for jname in joints:
         if jname not in joint_names:
-            hint = get_close_matches(str(jname), joint_names, n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            extra = did_you_mean(str(jname), joint_names)
             locked = jname in (spec.get("locked_joints") or {})
             why = "is locked" if locked else f"is not an actuated joint of the model{extra}"
             raise doc.error(("joints", jname), f"joint '{jname}' {why}")
@@ -210,8 +208,7 @@ def _load_actuators(doc, spec, model, joint_names, v_index) -> Actuators:
         merged = {}
         if "type" in entry:
             if entry["type"] not in types:
-                hint = get_close_matches(str(entry["type"]), list(types), n=1)
-                extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+                extra = did_you_mean(str(entry["type"]), list(types))
                 raise doc.error(path + ("type",), f"unknown actuator type '{entry['type']}'{extra}")
             merged.update({k: (("actuator_types", entry["type"], k), v)
                            for k, v in types[entry["type"]].items()})
@@ -243,8 +240,7 @@ def _load_contacts(doc, contacts, model) -> dict[str, Contact]:
         frame = entry["frame"]
         if not model.existFrame(str(frame)):
             names = [f.name for f in model.frames]
-            hint = get_close_matches(str(frame), names, n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            extra = did_you_mean(str(frame), names)
             raise doc.error(path + ("frame",), f"unknown frame '{frame}'{extra}")
         mu = _number(doc, path + ("mu",), entry["mu"], positive=True)
         sole_spec = _check_keys(doc, path + ("sole",), entry["sole"], _SOLE_KEYS, "sole")
@@ -284,8 +280,7 @@ def _load_postures(doc, postures, model, full, srdf_postures, joint_names, q_ind
                 q[jm.idx_q:jm.idx_q + jm.nq] = q_full[fm.idx_q:fm.idx_q + fm.nq]
         for jname, value in (entry.get("joints") or {}).items():
             if jname not in joint_names:
-                hint = get_close_matches(str(jname), joint_names, n=1)
-                extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+                extra = did_you_mean(str(jname), joint_names)
                 raise doc.error(path + ("joints", jname), f"unknown joint '{jname}'{extra}")
             q[q_index[joint_names.index(jname)]] = _number(doc, path + ("joints", jname), value)
         out[pname] = q

@@ -106,23 +106,19 @@ class RobotModel:
         try:
             return self.joint_names.index(name)
         except ValueError:
-            from ..errors import UserError
-            from difflib import get_close_matches
+            from ..errors import UserError, did_you_mean
 
-            hint = get_close_matches(name, self.joint_names, n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            extra = did_you_mean(name, self.joint_names)
             raise UserError(f"unknown joint '{name}' for robot '{self.name}'{extra}") from None
 
     def frame_id(self, name: str) -> int:
         """Pinocchio frame id of a frame name, or UserError naming the unknown frame."""
         if self.model.existFrame(name):
             return int(self.model.getFrameId(name))
-        from ..errors import UserError
-        from difflib import get_close_matches
+        from ..errors import UserError, did_you_mean
 
         names = [f.name for f in self.model.frames]
-        hint = get_close_matches(name, names, n=1)
-        extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+        extra = did_you_mean(name, names)
         raise UserError(f"unknown frame '{name}' for robot '{self.name}'{extra}")
 
     def configuration(self, joint_values: np.ndarray, base=None) -> np.ndarray:

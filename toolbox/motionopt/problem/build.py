@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FieldError
+from ..errors import FieldError, did_you_mean
 from ..model import load_robot
 from ..model.robot import RobotModel
 from ..spline import BSpline
@@ -58,15 +58,13 @@ class _Context:
     def frame(self, name, path) -> int:
         if not isinstance(name, str) or not self.robot.model.existFrame(name):
             names = [f.name for f in self.robot.model.frames]
-            hint = get_close_matches(str(name), names, n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            extra = did_you_mean(str(name), names)
             raise FieldError(path, f"unknown frame '{name}' for robot '{self.robot.name}'{extra}")
         return int(self.robot.model.getFrameId(name))
 
     def joint(self, name, path) -> int:
         if name not in self.robot.joint_names:
-            hint = get_close_matches(str(name), self.robot.joint_names, n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            extra = did_you_mean(str(name), self.robot.joint_names)
             raise FieldError(path, f"unknown joint '{name}' for robot '{self.robot.name}'{extra}")
         return self.robot.joint_names.index(name)
 
@@ -155,8 +153,7 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     contacts = list(motion.get("contacts") or [])
     for k, c in enumerate(contacts):
         if c not in robot.contacts:
-            hint = get_close_matches(str(c), list(robot.contacts), n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            extra = did_you_mean(str(c), list(robot.contacts))
             raise FieldError(("motion", "contacts", k), f"robot '{robot.name}' has no contact '{c}'{extra}")
     if robot.floating_base and not contacts:
         raise FieldError(("motion", "contacts"), "a floating-base robot needs at least one contact")
@@ -165,8 +162,7 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
 
     def joint_of(name, path):
         if name not in robot.joint_names:
-            hint = get_close_matches(str(name), robot.joint_names, n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            extra = did_you_mean(str(name), robot.joint_names)
             raise FieldError(path, f"unknown joint '{name}' for robot '{robot.name}'{extra}")
         return robot.joint_names.index(name)
 
