@@ -140,8 +140,9 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
         res = 0.0
         u_max = robot.actuators.u_max
         for pt in points:
-            z = np.concatenate([pt.q, pt.q_s, pt.q_ss, *[pt.w[c] for c in problem.setup.extra_contacts],
-                                [pt.T]])
+            scale = problem.setup.wrench_scale
+            z = np.concatenate([pt.q, pt.q_s, pt.q_ss,
+                                *[pt.w[c] / scale for c in problem.setup.extra_contacts], [pt.T]])
             y = np.array(dyn_function(z)).ravel()
             res = max(res, float(np.max(np.abs(y[: robot.n_joints] - pt.tau_m) / u_max)))
         out.dynamics_residual = res

@@ -199,7 +199,8 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
                         extra_contacts=tuple(contacts[1:] if robot.floating_base else contacts),
                         support_placement=placements.get(contacts[0]) if contacts else None,
                         contact_placements=placements, friction=bool(friction.get("enabled", True)),
-                        c_r=float(friction.get("c_r", 100.0)))
+                        c_r=float(friction.get("c_r", 100.0)),
+                        wrench_scale=float(robot.total_mass * 9.81))
 
     spline = BSpline(int(disc.get("degree", 3)), int(disc["coefficients"]))
     wrench_spline = BSpline(spline.degree, spline.n) if setup.extra_contacts else None
@@ -214,6 +215,7 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
         n_wrench_coef=wrench_spline.n if wrench_spline else 0,
         free_time=bool(motion.get("free_time", False)),
         rest_order=int(motion.get("rest_order", 2)),
+        wrench_scale=setup.wrench_scale,
     )
 
     ctx = _Context(robot, setup, bool(disc.get("convex_hull_limits", True)), q_init, q_final)

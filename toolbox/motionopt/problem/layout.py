@@ -29,6 +29,7 @@ class Layout:
     n_wrench_coef: int
     free_time: bool
     var_names: tuple[str, ...]
+    wrench_scale: float = 1.0  # N per unit of a wrench variable
 
     @property
     def n_wrench_vars(self) -> int:
@@ -52,7 +53,7 @@ class Layout:
 
     def wrench_coefficients(self, x: np.ndarray) -> dict[str, np.ndarray]:
         """contact -> (n_wrench_coef, 6) numeric coefficients from x."""
-        return {c: x[self.wrench_slice(k)].reshape(self.n_wrench_coef, 6)
+        return {c: self.wrench_scale * x[self.wrench_slice(k)].reshape(self.n_wrench_coef, 6)
                 for k, c in enumerate(self.wrench_contacts)}
 
     def x_from(self, C: np.ndarray, wrenches: dict[str, np.ndarray] | None = None,
@@ -64,7 +65,7 @@ class Layout:
         x[: self.n_joint_vars] = (self.P.T @ rhs) / np.maximum(counts, 1)
         for k, c in enumerate(self.wrench_contacts):
             if wrenches and c in wrenches:
-                x[self.wrench_slice(k)] = np.asarray(wrenches[c]).reshape(-1)
+                x[self.wrench_slice(k)] = np.asarray(wrenches[c]).reshape(-1) / self.wrench_scale
         if self.free_time:
             x[-1] = T
         return x
@@ -84,6 +85,7 @@ def build_layout(
     n_wrench_coef: int = 0,
     free_time: bool = False,
     rest_order: int = 2,
+    wrench_scale: float = 1.0,
 ) -> Layout:
     """Tie and fix coefficients.
 
@@ -151,4 +153,4 @@ def build_layout(
         names.append("T")
     return Layout(n_coef=n_coef, n_joints=n_j, P=P, c0=c0, n_joint_vars=len(reps),
                   wrench_contacts=tuple(wrench_contacts), n_wrench_coef=n_wrench_coef,
-                  free_time=free_time, var_names=tuple(names))
+                  free_time=free_time, var_names=tuple(names), wrench_scale=float(wrench_scale))

@@ -1,7 +1,8 @@
 """Symbolic quantities at one time point, built lazily from the point input z.
 
 z = (q, q_s, q_ss, w_1..w_m, T): joint positions and their first and second derivatives with respect
-to normalised time s = t / T, the wrenches of the extra contacts, and the final time. Velocities are
+to normalised time s = t / T, the wrenches of the extra contacts (in units of setup.wrench_scale),
+and the final time. Velocities are
 q_s / T and accelerations q_ss / T^2. Every quantity a criterion or constraint needs (torques,
 support wrench, frame placements and velocities, centre of mass) is computed here once per graph,
 so terms stay declarative.
@@ -90,7 +91,7 @@ class PointSymbols:
                                       self.q, self.qd, self.qdd, with_frame_in_base=True)
 
     def _fext(self):
-        return {self.robot.contacts[c].frame_id: w for c, w in self.w.items()}
+        return {self.robot.contacts[c].frame_id: self.wrench(c) for c in self.w}
 
     @cached_property
     def dynamics(self):
@@ -142,7 +143,7 @@ class PointSymbols:
         """Ground-on-robot wrench of a contact, in its frame (6,)."""
         if contact == self.setup.support:
             return self.support_wrench
-        return self.w[contact]
+        return self.setup.wrench_scale * self.w[contact]
 
     # ---- kinematics ------------------------------------------------------------------------------
     def frame_placement(self, frame_id: int):

@@ -19,7 +19,8 @@ class MotionSetup:
     """robot: the (mass-augmented) RobotModel. support: the contact the base follows from (None for
     a fixed base). extra_contacts: further contacts fixed to the ground, with B-spline wrenches and
     closure constraints. support_placement / contact_placements: their fixed world placements
-    (pinocchio.SE3). friction / c_r: joint friction of eq. 4."""
+    (pinocchio.SE3). friction / c_r: joint friction of eq. 4. wrench_scale: the decision variables of
+    extra-contact wrenches are wrench / wrench_scale, so they are O(1) like the joint angles."""
 
     robot: RobotModel
     support: str | None
@@ -28,6 +29,7 @@ class MotionSetup:
     contact_placements: dict
     friction: bool
     c_r: float
+    wrench_scale: float = 1.0  # N: extra-contact wrench variables are in units of the robot's weight
 
     @property
     def contacts(self) -> tuple[str, ...]:
