@@ -21,8 +21,10 @@ _STATUS = {
     "Solved_To_Acceptable_Level": "converged",
     "Infeasible_Problem_Detected": "infeasible",
     "Maximum_Iterations_Exceeded": "max_iterations",
-    "Maximum_WallTime_Exceeded": "timeout",
-    "Maximum_CpuTime_Exceeded": "timeout",
+    # IPOPT's own time budget ends the iterations like max_iter does (solver_status tells which);
+    # "timeout" is the study driver's word for a point it had to kill.
+    "Maximum_WallTime_Exceeded": "max_iterations",
+    "Maximum_CpuTime_Exceeded": "max_iterations",
 }
 
 
