@@ -5,6 +5,7 @@ An infeasible or unconverged problem is a result, not an exception: the caller w
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -115,28 +116,43 @@ def solution_from_x(problem: MotionProblem, x: np.ndarray, s_con: np.ndarray) ->
                     wrench_coefficients=lay.wrench_coefficients(x), x=np.array(x), s_con=np.array(s_con))
 
 
+def default_threads() -> int:
+    """Threads for the per-point evaluations: $MOTIONOPT_THREADS, else $OMP_NUM_THREADS (the study
+    runner sets it to cores / workers for its point processes), else the cores this process may use."""
+    for var in ("MOTIONOPT_THREADS", "OMP_NUM_THREADS"):
+        value = os.environ.get(var, "").strip()
+        if value.isdigit() and int(value) > 0:
+            return int(value)
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
 def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = None,
           c_r: float | None = None, options: dict | None = None, cache: dict | None = None,
           progress=None, time_limit: float | None = None, label: str = "") -> SolveOutcome:
-    """One IPOPT solve on the given constraint points. `options` is the study's `solver` section."""
+    """One IPOPT solve on the given constraint points. `options` is the study's `solver` section
+    (plus, for programmatic callers, `threads`: per-point evaluation threads, default
+    `default_threads()`)."""
     opts = {"hessian": "gauss-newton", "tol": 1e-6, "max_iter": 500, "linear_solver": "mumps",
-            "print_level": 0, "compile": False, "options": {}}
+            "print_level": 0, "compile": False, "options": {}, "threads": None}
     opts.update(options or {})
     t0 = time.perf_counter()
     hessian = opts["hessian"]
-    tr = Transcription(problem, s_con, hessian="gauss-newton" if hessian == "limited-memory" else hessian,
-                       compile=bool(opts["compile"]), cache=cache)
+    threads = int(opts["threads"] or default_threads())
+    tr = Transcription(problem, s_con, hessian=hessian, compile=bool(opts["compile"]), cache=cache,
+                       threads=threads)
     ipopt = {"tol": float(opts["tol"]), "max_iter": int(opts["max_iter"]),
              "linear_solver": opts["linear_solver"], "print_level": int(opts["print_level"]),
              "sb": "yes", "mu_strategy": "adaptive"}
     if time_limit:
         ipopt["max_wall_time"] = float(time_limit)
-    ipopt.update(opts.get("options") or {})
-    nlp_opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
     if hessian == "limited-memory":
         ipopt["hessian_approximation"] = "limited-memory"
-    else:
-        nlp_opts["hess_lag"] = tr.hessian_function()
+    ipopt.update(opts.get("options") or {})
+    nlp_opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+    nlp_opts.update(tr.solver_functions(hessian=ipopt.get("hessian_approximation") != "limited-memory"))
     if progress is not None:
         cb = _Progress(tr.layout.n_x, tr.g.numel(), tr.lbg, tr.ubg, progress, label=label)
         nlp_opts["iteration_callback"] = cb
@@ -155,6 +171,8 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     g = np.array(res["g"]).ravel()
     viol = float(np.max(np.concatenate([[0.0], tr.lbg - g, g - tr.ubg]))) if g.size else 0.0
     timing = {k: float(v) for k, v in stats.items() if k.startswith("t_wall_")}
+    timing.update({"build_symbolic": tr.timing["symbolic"], "build_compile": tr.timing["compile"],
+                   "libraries_built": tr.timing["libraries_built"], "threads": threads})
     return SolveOutcome(
         status=_STATUS.get(solver_status, "failed"), solver_status=solver_status,
         iterations=int(stats.get("iter_count", 0)), solve_seconds=elapsed, build_seconds=build,

@@ -13,12 +13,17 @@ wrench): H_k = Jy^T Phi_yy Jy + Jy^T Phi_yz + Phi_zy Jy + Phi_zz (+ Hess(mu . y)
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from ..cache import content_hash
 from .build import MotionProblem
+from .compiled import build_libraries, generate, library_path
+from .compiled import load as load_external
 from .point import PointSymbols
 from .terms import Block
 
@@ -105,76 +110,305 @@ def _point_outputs(problem: MotionProblem, pt: PointSymbols, group: Group, w):
     return obj, g
 
 
+HESSIANS = ("exact", "gauss-newton", "exact-constraints", "limited-memory")
+
+
+def _derivation_tag() -> str:
+    """Hash of the code that builds and differentiates the per-point Functions (this module and
+    compiled.py): with the C source of the dynamics it keys the libraries of the dynamics' Jacobian
+    and curvature, so a warm run loads them without building their symbolic graphs."""
+    from . import compiled
+
+    global _TAG
+    if _TAG is None:
+        _TAG = content_hash(Path(__file__).read_text(encoding="utf-8"),
+                            Path(compiled.__file__).read_text(encoding="utf-8"))
+    return _TAG
+
+
+_TAG = None
+
+
+def _sparsity_text(sp: ca.Sparsity) -> str:
+    return f"{sp.size1()}x{sp.size2()}:{list(sp.colind())}:{list(sp.row())}"
+
+
+def _tag(group: Group) -> str:
+    """Stable Function name part of a group signature."""
+    at = "" if group.instant is None else "_at_" + f"{group.instant:.9f}".rstrip("0").rstrip(".").replace(".", "_")
+    return ("con" if group.con else "int") + at
+
+
 class Transcription:
     """The NLP of one problem on given constraint points; rebuilt cheaply when points are added
-    (per-point functions are cached by signature and compiled once)."""
+    (per-point functions are cached in `cache` by signature and compiled once per content).
+
+    Per point k, z_k = A_k x + b_k only involves the degree+1 spline coefficients whose basis
+    functions are non-zero at s_k ("local" coefficients: degree+1 per joint and per wrench
+    component, plus T). Per-point derivative functions take the basis values as an input and return
+    derivatives with respect to the local coefficients; they are summed into x-space by constant 0/1
+    scatter matrices, after summing the points that share the same local coefficients.
+
+    hessian: 'exact', 'gauss-newton' (no dynamics curvature), 'exact-constraints' (the curvature at
+    points that carry constraints only), 'limited-memory' (no Hessian Functions: IPOPT's
+    quasi-Newton approximation). threads: evaluations of per-point functions run in that
+    many threads (casadi thread map)."""
 
     def __init__(self, problem: MotionProblem, s_con: np.ndarray, *, hessian: str = "gauss-newton",
-                 compile: bool = False, n_int: int | None = None, cache: dict | None = None):
+                 compile: bool = False, n_int: int | None = None, cache: dict | None = None,
+                 threads: int = 1):
+        if hessian not in HESSIANS:
+            raise ValueError(f"unknown Hessian mode '{hessian}' (known: {', '.join(HESSIANS)})")
         disc = problem.config["discretization"]
         self.problem = problem
         self.hessian = hessian
-        self.compile = compile
+        self.compile = bool(compile)
+        self.threads = max(1, int(threads))
         self.s_int = np.linspace(0.0, 1.0, int(n_int or disc["integration_points"]))
         self.s_con = np.unique(np.asarray(s_con, float))
         self.groups = make_groups(problem, self.s_int, self.s_con)
         self.cache = cache if cache is not None else {}
         self.layout = problem.layout
+        self.timing = {"symbolic": 0.0, "compile": 0.0, "libraries_built": 0}
+        self._functions()
         self._build()
 
     # ---- per-point functions -------------------------------------------------------------------
-    def _dyn(self):
-        if "dyn" not in self.cache:
-            pt = PointSymbols(self.problem.setup)
+    def _key(self, *parts):
+        return ("compiled" if self.compile else "sx",) + parts
+
+    def _curvature_needed(self) -> bool:
+        return self.hessian in ("exact", "exact-constraints")
+
+    def _functions(self):
+        """Build (and compile, when asked) every per-point Function this transcription needs."""
+        t0 = time.perf_counter()
+        todo, loads = [], []
+        self._dyn_functions(todo, loads)
+        for grp in self.groups:
+            self._group_functions(grp, todo, loads)
+        if self.hessian != "limited-memory":
+            self._local_function(todo, loads)
+        sym = time.perf_counter() - t0
+        if todo:
+            self.timing["compile"] += build_libraries(todo, workers=self.threads)
+            self.timing["libraries_built"] += len(todo)
+        for key, names, path in loads:
+            self.cache[key] = {n: load_external(n, path) for n in names}
+        self.timing["symbolic"] += sym
+        self.cache["dyn"] = self._fn("dyn")["mo_dyn"]
+        self._check_sparsities()
+
+    def _check_sparsities(self):
+        """The Jacobian and curvature Functions (built or loaded) have the sparsity the local
+        assembly was generated for (a mismatch would silently drop entries)."""
+        if self.hessian == "limited-memory":
+            return
+        dyn, _ = self._dyn_sx()
+        local = self._fn("local", self._curvature_needed())
+        local = next(iter(local.values()))
+        jac = self._fn("dyn")["jac_mo_dyn"]
+        if jac.sparsity_out(0) != local.sparsity_in(0) or jac.sparsity_out(0) != dyn.sparsity_jac(0, 0):
+            raise RuntimeError("dynamics Jacobian sparsity differs from the one the assembly expects")
+        if self._curvature_needed():
+            curv = self._fn("curv")["mo_dyn_curv"]
+            if curv.sparsity_out(0) != local.sparsity_in(4):
+                raise RuntimeError("dynamics curvature sparsity differs from the one the assembly expects")
+
+    def _fn(self, *parts):
+        return self.cache[self._key(*parts)]
+
+    def _point_symbols(self, split: bool) -> PointSymbols:
+        key = ("point_symbols", split)
+        if key not in self.cache:
+            self.cache[key] = PointSymbols(self.problem.setup, split_dynamics=split)
+        return self.cache[key]
+
+    def _dyn_sx(self):
+        """mo_dyn (z) -> (y) and its C source (cheap: the key of its derivatives' libraries)."""
+        if "dyn_sx" not in self.cache:
+            pt = self._point_symbols(False)
             f = ca.Function("mo_dyn", [pt.z], [pt.y_expr], ["z"], ["y"], {"cse": True})
-            if self.compile:
-                from .compiled import compile_with_jacobian
+            self.cache["dyn_sx"] = (f, generate([f]))
+        return self.cache["dyn_sx"]
 
-                f, _ = compile_with_jacobian(f)
-            self.cache["dyn"] = f
-        return self.cache["dyn"]
+    def _dyn_functions(self, todo, loads):
+        """mo_dyn, jac_mo_dyn (z, out_y) -> Jy (casadi's Jacobian convention, so MX AD through the
+        compiled mo_dyn uses it) and, for the exact Hessian, mo_dyn_curv (z, mu) -> Hess(mu . y)."""
+        dyn, dyn_src = self._dyn_sx()
+        tag = _derivation_tag()
+        want = [("dyn", "mo_dyn", lambda: [dyn, self._jacobian_sx()], ["mo_dyn", "jac_mo_dyn"])]
+        if self._curvature_needed():
+            want.append(("curv", "mo_dyn_curv", self._curvature_sx, ["mo_dyn_curv"]))
+        for key, stem, make, names in want:
+            if self._key(key) in self.cache:
+                continue
+            if not self.compile:
+                self.cache[self._key(key)] = {f.name(): f for f in make()}
+                continue
+            path = library_path(stem, dyn_src, tag, stem)
+            if not path.is_file():
+                todo.append((path, generate(make())))
+            loads.append((self._key(key), names, path))
 
-    def _outer(self, group: Group):
-        """(z, y, p, w) -> (obj, g) with y the dynamics outputs as inputs; plus its GN pieces."""
-        sig = ("outer", group.con, group.instant)
-        if sig not in self.cache:
-            pt = PointSymbols(self.problem.setup, split_dynamics=True)
-            w = ca.SX.sym("w")
-            obj, g = _point_outputs(self.problem, pt, group, w)
-            name = f"mo_outer_{len(self.cache)}"
-            f = ca.Function(name, [pt.z, pt.y, pt.p, w], [obj, g], ["z", "y", "p", "w"], ["obj", "g"],
-                            {"cse": True})
-            lam = ca.SX.sym("lam", g.numel())
-            sig_f = ca.SX.sym("sigma")
-            lag = sig_f * obj + (ca.dot(lam, g) if g.numel() else 0)
-            zy = ca.vertcat(pt.z, pt.y)
-            H = ca.hessian(lag, zy)[0]
-            nz = pt.z.numel()
-            hf = ca.Function(name + "_hess", [pt.z, pt.y, pt.p, w, lam, sig_f],
-                             [H[nz:, nz:], H[nz:, :nz], H[:nz, :nz], ca.gradient(lag, pt.y)],
-                             ["z", "y", "p", "w", "lam", "sigma"], ["Hyy", "Hyz", "Hzz", "mu"],
-                             {"cse": True})
-            if self.compile:
-                from .compiled import compile_with_jacobian
+    def _jacobian_sx(self):
+        pt = self._point_symbols(False)
+        out_y = ca.SX.sym("out_y", ca.Sparsity(pt.y_expr.numel(), 1))
+        J = ca.jacobian(pt.y_expr, pt.z)
+        return ca.Function("jac_mo_dyn", [pt.z, out_y], [J], ["z", "out_y"], ["jac_y_z"], {"cse": True})
 
-                f, load = compile_with_jacobian(f, extra=[hf])
-                hf = load(hf.name())
-            self.cache[sig] = (f, hf)
-        return self.cache[sig]
+    def _curvature_sx(self):
+        pt = self._point_symbols(False)
+        mu = ca.SX.sym("mu", pt.y_expr.numel())
+        H = ca.hessian(ca.dot(mu, pt.y_expr), pt.z)[0]
+        return [ca.Function("mo_dyn_curv", [pt.z, mu], [H], ["z", "mu"], ["c"], {"cse": True})]
 
-    def _dyn_curvature(self):
-        """(z, mu) -> Hessian of mu . y(z): the dynamics' own curvature, weighted by dPhi/dy."""
-        if "dyn_hess" not in self.cache:
-            pt = PointSymbols(self.problem.setup)
+    @property
+    def n_local(self) -> int:
+        lay, p = self.layout, self.problem.spline.degree
+        return (p + 1) * (lay.n_joints + 6 * len(lay.wrench_contacts)) + 1
+
+    def _local_matrix(self, basis):
+        """(n_z, n_local) SX: z = Lk @ (local coefficients) + constants, Lk from the basis values
+        (3 (degree+1): the basis functions' values and first two s-derivatives at the point)."""
+        lay, p = self.layout, self.problem.spline.degree
+        nb, n, n_w = p + 1, lay.n_joints, 6 * len(lay.wrench_contacts)
+        n_z = 3 * n + n_w + 1
+        Lk = ca.SX(n_z, self.n_local)
+        for d in range(3):
+            for i in range(nb):
+                for j in range(n):
+                    Lk[d * n + j, i * n + j] = basis[d * nb + i]
+        for c in range(n_w):  # wrench component c of contact c // 6
+            m, comp = divmod(c, 6)
+            for i in range(nb):
+                Lk[3 * n + c, nb * n + m * 6 * nb + 6 * i + comp] = basis[i]
+        Lk[n_z - 1, self.n_local - 1] = 1.0
+        return Lk
+
+    def _union_sparsities(self):
+        """Sparsity of Phi_yy, Phi_yz, Phi_zz over every criterion and constraint of the problem
+        (the per-group Hessian pieces are projected on it, so one local assembly serves all)."""
+        if "union" not in self.cache:
+            terms = self.problem.terms
+            grp = Group(s=np.zeros(1), w=np.ones(1), con=True, instant=None,
+                        blocks=list(terms.blocks), endpoints=list(terms.endpoints))
+            H = self._outer_sx(grp)["H"]
+            nz = self._point_symbols(True).n_z
+            self.cache["union"] = (H[nz:, nz:].sparsity(), H[nz:, :nz].sparsity(), H[:nz, :nz].sparsity())
+        return self.cache["union"]
+
+    def _outer_sx(self, grp: Group) -> dict:
+        """SX pieces of a group: obj, g with y free, their Lagrangian's Hessian in (z, y)."""
+        pt = self._point_symbols(True)
+        w = ca.SX.sym("w")
+        obj, g = _point_outputs(self.problem, pt, grp, w)
+        lam = ca.SX.sym("lam", g.numel())
+        sigma = ca.SX.sym("sigma")
+        lag = sigma * obj + (ca.dot(lam, g) if g.numel() else 0)
+        H = ca.hessian(lag, ca.vertcat(pt.z, pt.y))[0]
+        return {"pt": pt, "w": w, "obj": obj, "g": g, "lam": lam, "sigma": sigma, "lag": lag, "H": H}
+
+    def _group_functions(self, grp: Group, todo, loads):
+        """Per group (names mo_<tag>...):
+        - mo_<tag> (z, y, p, w) -> (obj, g), and jac_mo_<tag> (for MX AD through compiled code),
+        - mo_<tag>_grad (z, p, w, basis) -> (obj, d obj / d local), the dynamics inlined,
+        - mo_<tag>_jac (z, y, jy, p, w, basis) -> (g, d g / d local) given Jy = d y / d z,
+        - mo_<tag>_hess (z, y, p, w, lam, sigma) -> (Phi_yy, Phi_yz, Phi_zz, mu) on the union
+          sparsities, mu = d Phi / d y."""
+        key = self._key("group", grp.con, grp.instant)
+        if key in self.cache:
+            return
+        tag = "mo_" + _tag(grp)
+        o = self._outer_sx(grp)
+        pt, w, obj, g = o["pt"], o["w"], o["obj"], o["g"]
+        nz = pt.n_z
+        nb = self.problem.spline.degree + 1
+        basis = ca.SX.sym("basis", 3 * nb)
+        Lk = self._local_matrix(basis)
+        f = ca.Function(tag, [pt.z, pt.y, pt.p, w], [obj, g], ["z", "y", "p", "w"], ["obj", "g"],
+                        {"cse": True})
+        dyn, _ = self._dyn_sx()
+        obj_c = f(pt.z, dyn(pt.z), pt.p, w)[0]
+        grad = ca.mtimes(Lk.T, ca.gradient(obj_c, pt.z))
+        fg = ca.Function(tag + "_grad", [pt.z, pt.p, w, basis], [obj_c, grad],
+                         ["z", "p", "w", "basis"], ["obj", "grad"], {"cse": True})
+        funs = [f, f.jacobian(), fg]
+        if g.numel():
+            jy = ca.SX.sym("jy", dyn.sparsity_jac(0, 0))
+            dg = ca.jacobian(g, pt.z) + ca.mtimes(ca.jacobian(g, pt.y), jy)
+            funs.append(ca.Function(tag + "_jac", [pt.z, pt.y, jy, pt.p, w, basis],
+                                    [g, ca.mtimes(dg, Lk)], ["z", "y", "jy", "p", "w", "basis"],
+                                    ["g", "jac"], {"cse": True}))
+        sp_yy, sp_yz, sp_zz = self._union_sparsities()
+        H = o["H"]
+        pieces = [ca.project(H[nz:, nz:], sp_yy), ca.project(H[nz:, :nz], sp_yz),
+                  ca.project(H[:nz, :nz], sp_zz), ca.densify(ca.gradient(o["lag"], pt.y))]
+        funs.append(ca.Function(tag + "_hess", [pt.z, pt.y, pt.p, w, o["lam"], o["sigma"]], pieces,
+                                ["z", "y", "p", "w", "lam", "sigma"], ["hyy", "hyz", "hzz", "mu"],
+                                {"cse": True}))
+        self._register(key, tag, funs, todo, loads)
+
+    def _register(self, key, stem, funs, todo, loads):
+        """Interpreted: keep the SX Functions; compiled: one library keyed by its C source."""
+        if not self.compile:
+            self.cache[key] = {f.name(): f for f in funs}
+            return
+        source = generate(funs)
+        path = library_path(stem, source)
+        if not path.is_file():
+            todo.append((path, source))
+        loads.append((key, [f.name() for f in funs], path))
+
+    def _local_function(self, todo, loads):
+        """mo_hess_local (jy, hyy, hyz, hzz, c, basis) -> M = Lk^T H Lk with
+        H = Jy^T Phi_yy Jy + Jy^T Phi_yz + Phi_zy Jy + Phi_zz + c (c: the dynamics' curvature, or
+        nothing for Gauss-Newton): the per-point Hessian in local coefficients."""
+        curv = self._curvature_needed()
+        key = self._key("local", curv)
+        if key in self.cache:
+            return
+        dyn, dyn_src = self._dyn_sx()
+        sp_jy = dyn.sparsity_jac(0, 0)
+        nz = dyn.size1_in(0)
+        sp_c = self._curvature_sparsity() if curv else ca.Sparsity(nz, nz)
+        sp_yy, sp_yz, sp_zz = self._union_sparsities()
+        stem = "mo_hess_local" if curv else "mo_hess_local_gn"
+        path = None
+        if self.compile:
+            path = library_path(stem, dyn_src, _derivation_tag(), stem, str(self.n_local),
+                                *(_sparsity_text(sp) for sp in (sp_jy, sp_c, sp_yy, sp_yz, sp_zz)))
+            if path.is_file():
+                loads.append((key, [stem], path))
+                return
+
+        def make():
+            jy = ca.SX.sym("jy", sp_jy)
+            hyy, hyz, hzz = ca.SX.sym("hyy", sp_yy), ca.SX.sym("hyz", sp_yz), ca.SX.sym("hzz", sp_zz)
+            c = ca.SX.sym("c", sp_c)
+            basis = ca.SX.sym("basis", 3 * (self.problem.spline.degree + 1))
+            cross = ca.mtimes(jy.T, hyz)
+            H = ca.mtimes(jy.T, ca.mtimes(hyy, jy)) + cross + cross.T + hzz + c
+            Lk = self._local_matrix(basis)
+            M = ca.mtimes(Lk.T, ca.mtimes(H, Lk))
+            return [ca.Function(stem, [jy, hyy, hyz, hzz, c, basis], [M],
+                                ["jy", "hyy", "hyz", "hzz", "c", "basis"], ["m"], {"cse": True})]
+
+        if not self.compile:
+            self._register(key, stem, make(), todo, loads)
+        else:
+            todo.append((path, generate(make())))
+            loads.append((key, [stem], path))
+
+    def _curvature_sparsity(self) -> ca.Sparsity:
+        """Structural sparsity of Hess_z(mu . y), from the reverse-mode gradient (cheap)."""
+        if "curv_sparsity" not in self.cache:
+            pt = self._point_symbols(False)
             mu = ca.SX.sym("mu", pt.y_expr.numel())
-            H = ca.hessian(ca.dot(mu, pt.y_expr), pt.z)[0]
-            f = ca.Function("mo_dyn_hess", [pt.z, mu], [H], ["z", "mu"], ["H"], {"cse": True})
-            if self.compile:
-                from .compiled import compile_with_jacobian
-
-                f, _ = compile_with_jacobian(f, with_jacobian=False)
-            self.cache["dyn_hess"] = f
-        return self.cache["dyn_hess"]
+            grad = ca.gradient(ca.dot(mu, pt.y_expr), pt.z)
+            sp = ca.Function("grad_mu_y", [pt.z, mu], [grad]).sparsity_jac(0, 0, False, True)
+            self.cache["curv_sparsity"] = sp
+        return self.cache["curv_sparsity"]
 
     # ---- linear maps -------------------------------------------------------------------------
     def point_map(self, s: np.ndarray):
@@ -215,13 +449,67 @@ class Transcription:
                 b[base + n_z - 1] = prob.duration
         return _sparse_sum(rows, cols, vals, (n_z * N, lay.n_x)), ca.DM(b), n_z
 
+    def local_basis(self, s: np.ndarray):
+        """(starts (N,), basis (3 (degree+1), N)): per point the first index of its degree+1
+        non-zero basis functions and their values and s-derivatives (the `basis` input)."""
+        spline = self.problem.spline
+        nb = spline.degree + 1
+        B = [spline.basis(s, d) for d in range(3)]
+        starts = np.zeros(len(s), int)
+        vals = np.zeros((3 * nb, len(s)))
+        for k in range(len(s)):
+            nz = np.flatnonzero(np.any([np.abs(Bd[k]) > 0 for Bd in B], axis=0))
+            start = min(int(nz.min()) if nz.size else 0, spline.n - nb)
+            if nz.size and nz.max() >= start + nb:
+                raise AssertionError("B-spline basis with more than degree+1 non-zero functions")
+            starts[k] = start
+            for d in range(3):
+                vals[d * nb:(d + 1) * nb, k] = B[d][k, start:start + nb]
+        return starts, vals
+
+    def local_to_x(self, start: int) -> np.ndarray:
+        """x index of each local coefficient at a point whose basis starts at `start` (-1: constant)."""
+        lay = self.layout
+        nb = self.problem.spline.degree + 1
+        n = lay.n_joints
+        out = np.full(self.n_local, -1, int)
+        for i in range(nb):
+            for j in range(n):
+                cols = np.flatnonzero(lay.P[(start + i) * n + j])
+                if cols.size:
+                    out[i * n + j] = cols[0]
+        for m in range(len(lay.wrench_contacts)):
+            sl = lay.wrench_slice(m)
+            for i in range(nb):
+                for comp in range(6):
+                    out[nb * n + m * 6 * nb + 6 * i + comp] = sl.start + 6 * (start + i) + comp
+        if lay.free_time:
+            out[-1] = lay.time_index
+        return out
+
+    def _scatter(self, starts) -> ca.DM:
+        """(len(starts) * n_local, n_x) 0/1: stacked local coefficients -> x."""
+        rows, cols = [], []
+        L = self.n_local
+        for k, start in enumerate(starts):
+            idx = self.local_to_x(int(start))
+            keep = np.flatnonzero(idx >= 0)
+            rows.extend(k * L + keep)
+            cols.extend(idx[keep])
+        return _sparse_sum(rows, cols, np.ones(len(rows)), (len(starts) * L, self.layout.n_x))
+
+    def _mapped(self, fun, N: int):
+        if self.threads > 1 and N > 1:
+            return fun.map(N, "thread", min(self.threads, N))
+        return fun.map(N, "serial")
+
     # ---- NLP ---------------------------------------------------------------------------------
     def _build(self):
         lay, prob = self.layout, self.problem
         x = ca.MX.sym("x", lay.n_x)
         p = ca.MX.sym("p", 2)
         T = x[lay.time_index] if lay.free_time else prob.duration
-        dyn = self._dyn()
+        dyn = self._fn("dyn")["mo_dyn"]
         f = 0
         g_parts, lbg, ubg = [], [], []
         self.g_index = []  # (label, group or None, slice)
@@ -242,11 +530,12 @@ class Transcription:
                 lim = ca.repmat(qd_max * T, 1, D.shape[0])
                 start = sum(int(part.numel()) for part in g_parts)
                 rows = ca.vertcat(ca.vec(Dq - lim), ca.vec(-Dq - lim))
-                # drop rows that are constant (joints fixed or fully tied)
                 g_parts.append(rows)
                 lbg.append(np.full(rows.numel(), -np.inf))
                 ubg.append(np.zeros(rows.numel()))
                 self.g_index.append((cb.name, None, slice(start, start + rows.numel())))
+        self.n_linear_g = sum(int(part.numel()) for part in g_parts)
+        self.linear_g = ca.vertcat(*g_parts) if g_parts else ca.MX(0, 1)
         self.lbx0, self.ubx0 = lbx, ubx
         if lay.free_time:
             lbx[lay.time_index], ubx[lay.time_index] = prob.duration_bounds
@@ -255,9 +544,9 @@ class Transcription:
             N = len(grp.s)
             A, b, n_z = self.point_map(grp.s)
             Z = ca.reshape(ca.mtimes(A, x) + b, n_z, N)
-            Y = dyn.map(N, "serial")(Z)
-            outer, _ = self._outer(grp)
-            OBJ, G = outer.map(N, "serial")(Z, Y, ca.repmat(p, 1, N), ca.DM(grp.w).T)
+            Y = self._mapped(dyn, N)(Z)
+            outer = self._fn("group", grp.con, grp.instant)["mo_" + _tag(grp)]
+            OBJ, G = self._mapped(outer, N)(Z, Y, ca.repmat(p, 1, N), ca.DM(grp.w).T)
             f = f + ca.sum2(OBJ)
             if grp.n_g:
                 start = sum(int(part.numel()) for part in g_parts)
@@ -265,60 +554,142 @@ class Transcription:
                 lbg.append(np.tile(np.concatenate([b_.lb for b_, _, _ in grp.rows]), N))
                 ubg.append(np.tile(np.concatenate([b_.ub for b_, _, _ in grp.rows]), N))
                 self.g_index.append(("group", grp, slice(start, start + grp.n_g * N)))
-            self.maps.append((grp, A, b, n_z, Z, Y))
-        for tc in prob.terms.time_costs:
-            f = f + tc.weight * T
+            starts, basis = self.local_basis(grp.s)
+            self.maps.append((grp, A, b, n_z, Z, Y, starts, ca.DM(basis)))
+        self.time_cost = sum(tc.weight for tc in prob.terms.time_costs)
+        if self.time_cost:
+            f = f + self.time_cost * T
         self.x, self.p, self.f = x, p, f
         self.g = ca.vertcat(*g_parts) if g_parts else ca.MX(0, 1)
         self.lbg = np.concatenate(lbg) if lbg else np.zeros(0)
         self.ubg = np.concatenate(ubg) if ubg else np.zeros(0)
         self.lbx, self.ubx = lbx, ubx
 
+    def _time_gradient(self) -> ca.DM:
+        e = np.zeros(self.layout.n_x)
+        if self.layout.free_time:
+            e[self.layout.time_index] = self.time_cost
+        return ca.DM(e)
+
+    def grad_f_function(self) -> ca.Function:
+        """grad_f for nlpsol: (x, p) -> (f, grad_f_x), from the per-point gradients."""
+        x, p = self.x, self.p
+        f, grad = 0, self._time_gradient()
+        for grp, A, b, n_z, Z, Y, starts, basis in self.maps:
+            N = len(grp.s)
+            fg = self._fn("group", grp.con, grp.instant)["mo_" + _tag(grp) + "_grad"]
+            OBJ, GL = self._mapped(fg, N)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, basis)
+            f = f + ca.sum2(OBJ)
+            grad = grad + ca.mtimes(self._scatter(starts).T, ca.vec(GL))
+        if self.time_cost:
+            f = f + self.time_cost * (x[self.layout.time_index] if self.layout.free_time
+                                      else self.problem.duration)
+        return ca.Function("nlp_grad_f", [x, p], [f, grad], ["x", "p"], ["f", "grad_f_x"])
+
+    def jac_g_function(self) -> ca.Function:
+        """jac_g for nlpsol: (x, p) -> (g, jac_g_x): per-point Jacobians in local coefficients,
+        scattered to x. The dynamics' Jacobian is evaluated only at points with constraints."""
+        x, p = self.x, self.p
+        g_parts = [self.linear_g] if self.n_linear_g else []
+        J_parts = [ca.jacobian(self.linear_g, x)] if self.n_linear_g else []
+        jac_dyn = self._fn("dyn")["jac_mo_dyn"]
+        out_y = ca.MX(jac_dyn.sparsity_in(1))
+        L = self.n_local
+        for grp, A, b, n_z, Z, Y, starts, basis in self.maps:
+            if not grp.n_g:
+                continue
+            N = len(grp.s)
+            fj = self._fn("group", grp.con, grp.instant)["mo_" + _tag(grp) + "_jac"]
+            point = self._point_jacobian(grp, fj, jac_dyn, out_y)
+            G, JL = self._mapped(point, N)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, basis)
+            g_parts.append(ca.vec(G))
+            blocks = ca.diagcat(*ca.horzsplit(JL, L)) if N > 1 else JL
+            J_parts.append(ca.mtimes(blocks, self._scatter(starts)))
+        g = ca.vertcat(*g_parts) if g_parts else ca.MX(0, 1)
+        J = ca.vertcat(*J_parts) if J_parts else ca.MX(0, self.layout.n_x)
+        return ca.Function("nlp_jac_g", [x, p], [g, J], ["x", "p"], ["g", "jac_g_x"])
+
+    def _point_jacobian(self, grp, fj, jac_dyn, out_y):
+        key = self._key("point_jac", grp.con, grp.instant)
+        if key not in self.cache:
+            dyn = self._fn("dyn")["mo_dyn"]
+            z = ca.MX.sym("z", dyn.size1_in(0))
+            p, w = ca.MX.sym("p", 2), ca.MX.sym("w")
+            basis = ca.MX.sym("basis", fj.size1_in(5))
+            y = dyn(z)
+            g, jl = fj(z, y, jac_dyn(z, out_y), p, w, basis)
+            self.cache[key] = ca.Function("mo_point_jac_" + _tag(grp), [z, p, w, basis], [g, jl])
+        return self.cache[key]
+
     def hessian_function(self):
-        """hess_lag for nlpsol: (x, p, lam_f, lam_g) -> triu(H)."""
+        """hess_lag for nlpsol: (x, p, lam_f, lam_g) -> triu(H).
+
+        Per point M_k = Lk^T H_k Lk in local coefficients; points with the same local coefficients
+        are summed first, then each sum is scattered to x: H = sum_start S^T (sum_k M_k) S."""
         lay = self.layout
         x, p = self.x, self.p
         lam_f = ca.MX.sym("lam_f")
         lam_g = ca.MX.sym("lam_g", self.g.numel())
-        H = ca.MX(lay.n_x, lay.n_x)
+        L = self.n_local
         offsets = {id(grp): sl for label, grp, sl in self.g_index if grp is not None}
-        for grp, A, b, n_z, Z, Y in self.maps:
+        by_start: dict = {}
+        for grp, A, b, n_z, Z, Y, starts, basis in self.maps:
             N = len(grp.s)
             if grp.n_g:
                 sl = offsets[id(grp)]
                 LAM = ca.reshape(lam_g[sl.start:sl.stop], grp.n_g, N)
             else:
                 LAM = ca.MX(0, N)
-            P = ca.repmat(p, 1, N)
-            W = ca.DM(grp.w).T
-            SIG = ca.repmat(lam_f, 1, N)
-            Hk = self._hess_point(grp, n_z).map(N, "serial")(Z, Y, P, W, LAM, SIG)
-            blocks = ca.diagcat(*ca.horzsplit(Hk, n_z)) if N > 1 else Hk
-            H = H + ca.mtimes(A.T, ca.mtimes(blocks, A))
+            point = self._point_hessian(grp)
+            M = self._mapped(point, N)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, LAM,
+                                       ca.repmat(lam_f, 1, N), basis)
+            uniq = sorted(set(int(s) for s in starts))
+            R = np.zeros((N, len(uniq)))
+            for k, s in enumerate(starts):
+                R[k, uniq.index(int(s))] = 1.0
+            sums = ca.mtimes(ca.reshape(M, L * L, N), ca.DM(R)) if N > 1 else ca.reshape(M, L * L, 1)
+            for j, s in enumerate(uniq):
+                by_start.setdefault(s, []).append(sums[:, j])
+        uniq = sorted(by_start)
+        blocks = [ca.reshape(sum(by_start[s][1:], by_start[s][0]), L, L) for s in uniq]
+        S = self._scatter(uniq)
+        H = ca.mtimes(S.T, ca.mtimes(ca.diagcat(*blocks), S)) if blocks else ca.MX(lay.n_x, lay.n_x)
         H = ca.triu(H)
         return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [H],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
-    def _hess_point(self, grp: Group, n_z: int):
-        """Per-point Lagrangian Hessian: chain rule through y = dyn(z), exact or Gauss-Newton."""
-        sig = (self.hessian, grp.con, grp.instant)
-        if sig not in self.cache:
-            dyn = self._dyn()
-            _, hf = self._outer(grp)
-            z = ca.MX.sym("z", n_z)
-            y = ca.MX.sym("y", dyn.size1_out(0))
-            p = ca.MX.sym("p", 2)
-            w = ca.MX.sym("w")
+    def _point_hessian(self, grp: Group):
+        """(z, p, w, lam, sigma, basis) -> M_k: chain rule through y = dyn(z), exact or GN."""
+        curv_here = self.hessian == "exact" or (self.hessian == "exact-constraints" and grp.n_g > 0)
+        key = self._key("point_hess", self.hessian, grp.con, grp.instant)
+        if key not in self.cache:
+            fns = self._fn("dyn")
+            dyn, jac_dyn = fns["mo_dyn"], fns["jac_mo_dyn"]
+            hf = self._fn("group", grp.con, grp.instant)["mo_" + _tag(grp) + "_hess"]
+            curv = self._curvature_needed()
+            local = self._fn("local", curv)["mo_hess_local" if curv else "mo_hess_local_gn"]
+            z = ca.MX.sym("z", dyn.size1_in(0))
+            p, w = ca.MX.sym("p", 2), ca.MX.sym("w")
             lam = ca.MX.sym("lam", grp.n_g)
             sigma = ca.MX.sym("sigma")
-            Jy = ca.jacobian(dyn(z), z)
-            Hyy, Hyz, Hzz, mu = hf(z, y, p, w, lam, sigma)
-            cross = ca.mtimes(Jy.T, Hyz)
-            H = ca.mtimes(Jy.T, ca.mtimes(Hyy, Jy)) + cross + cross.T + Hzz
-            if self.hessian == "exact":
-                H = H + self._dyn_curvature()(z, mu)
-            self.cache[sig] = ca.Function("mo_hess_point", [z, y, p, w, lam, sigma], [H])
-        return self.cache[sig]
+            basis = ca.MX.sym("basis", local.size1_in(5))
+            y = dyn(z)
+            jy = jac_dyn(z, ca.MX(jac_dyn.sparsity_in(1)))
+            hyy, hyz, hzz, mu = hf(z, y, p, w, lam, sigma)
+            if curv_here:
+                c = self._fn("curv")["mo_dyn_curv"](z, mu)
+            else:
+                c = ca.MX(local.sparsity_in(4))
+            M = local(jy, hyy, hyz, hzz, c, basis)
+            self.cache[key] = ca.Function("mo_point_hess_" + _tag(grp), [z, p, w, lam, sigma, basis], [M])
+        return self.cache[key]
 
     def nlp(self) -> dict:
         return {"x": self.x, "p": self.p, "f": self.f, "g": self.g}
+
+    def solver_functions(self, hessian: bool = True) -> dict:
+        """nlpsol options with this transcription's own derivative Functions."""
+        opts = {"grad_f": self.grad_f_function(), "jac_g": self.jac_g_function()}
+        if hessian:
+            opts["hess_lag"] = self.hessian_function()
+        return opts
