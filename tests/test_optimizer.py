@@ -146,3 +146,12 @@ def test_infeasible_problem_is_a_status():
     out = solve(problem, np.linspace(0, 1, 5), options={**problem.config["solver"], "max_iter": 200})
     assert out.status in ("infeasible", "max_iterations", "failed")
     assert out.status != "converged"
+
+
+def test_criteria_are_reported_per_term_with_pinocchio_numbers(mini_kick_problem, mini_kick_solution):
+    """The per-term values recomputed with Pinocchio add up to the solver's objective."""
+    ver = verify(mini_kick_problem, mini_kick_solution.solution, dense_factor=2)
+    assert set(ver.criteria) == {it.name for it in mini_kick_problem.terms.integrands} | \
+        {e.name for e in mini_kick_problem.terms.endpoints} | {t.name for t in mini_kick_problem.terms.time_costs}
+    assert sum(ver.criteria.values()) == pytest.approx(mini_kick_solution.criterion, rel=1e-9)
+    assert set(ver.terms) >= {b.name for b in mini_kick_problem.terms.blocks}

@@ -74,6 +74,8 @@ class Verification:
     """Per family: worst violation relative to its limit (0 = satisfied), and where."""
 
     families: dict = field(default_factory=dict)
+    terms: dict = field(default_factory=dict)  # the same per constraint term name of the study
+    criteria: dict = field(default_factory=dict)  # criterion term name -> value, Pinocchio numbers
     worst_points: dict = field(default_factory=dict)  # family -> list of s with violation > tol
     contact_drift: float = 0.0           # m: worst distance of an extra contact from its place
     contact_drift_rotation: float = 0.0  # rad: worst rotation of an extra contact
@@ -112,7 +114,7 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
         vals = [(_violation(pt.q if cb.order == 0 else pt.qd, cb.lower, cb.upper,
                             span if cb.order == 0 else np.maximum(cb.upper, 1e-9)).max(), s)
                 for pt, s in zip(points, s_dense)]
-        _record(out, cb.family, vals, tol)
+        _record(out, cb.family, vals, tol, cb.name)
     for b in terms.blocks:
         if b.family == "contact_closure":  # an equality of the formulation, not a limit: see drift
             continue
@@ -124,7 +126,7 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
         for pt, s in pts:
             g = np.array(_numeric(b.expr(pt))).ravel()
             vals.append((_violation(g, b.lb, b.ub, b.limit).max() if g.size else 0.0, s))
-        _record(out, b.family, vals, tol)
+        _record(out, b.family, vals, tol, b.name)
     # contact drift of extra contacts (metres; closure equality is a family too)
     drift, turn = 0.0, 0.0
     for c in problem.setup.extra_contacts:
@@ -147,6 +149,7 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
             res = max(res, float(np.max(np.abs(y[: robot.n_joints] - pt.tau_m) / u_max)))
         out.dynamics_residual = res
     out.energy = energy_terms(points, s_dense * sol.T, robot)
+    out.criteria = criterion_values(problem, sol, data)
     return out
 
 
@@ -157,12 +160,38 @@ def _numeric(x):
         return x
 
 
-def _record(out: Verification, family: str, vals: list, tol: float):
+def _scalar(x) -> float:
+    return float(np.asarray(_numeric(x), dtype=float).reshape(-1)[0])
+
+
+def _record(out: Verification, family: str, vals: list, tol: float, name: str):
     worst = max((v for v, _ in vals), default=0.0)
     out.families[family] = max(out.families.get(family, 0.0), float(worst))
+    out.terms[name] = max(out.terms.get(name, 0.0), float(worst))
     bad = [s for v, s in vals if v > tol]
     if bad:
         out.worst_points.setdefault(family, []).extend(bad)
+
+
+def criterion_values(problem: MotionProblem, sol: Solution, data) -> dict:
+    """Each criterion term's weighted value at the solution, on the study's integration grid
+    (trapezoid, as the optimizer sums them) but with Pinocchio numbers."""
+    terms = problem.terms
+    n_int = int(problem.config["discretization"]["integration_points"])
+    s = np.linspace(0.0, 1.0, n_int)
+    w = np.full(n_int, 1.0 / (n_int - 1))
+    w[[0, -1]] *= 0.5
+    points = [PointNumeric(problem, sol, si * sol.T, data) for si in s] if terms.integrands else []
+    out = {}
+    for it in terms.integrands:
+        vals = np.array([_scalar(it.expr(pt)) for pt in points])
+        out[it.name] = out.get(it.name, 0.0) + it.weight * float(w @ vals) * (sol.T if it.per_time else 1.0)
+    for e in terms.endpoints:
+        out[e.name] = out.get(e.name, 0.0) + e.weight * _scalar(
+            e.expr(PointNumeric(problem, sol, e.s * sol.T, data)))
+    for tc in terms.time_costs:
+        out[tc.name] = out.get(tc.name, 0.0) + tc.weight * sol.T
+    return out
 
 
 def energy_terms(points, t, robot) -> dict:
