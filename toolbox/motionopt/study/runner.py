@@ -215,6 +215,15 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
     return report
 
 
+def _matches(value, text: str) -> bool:
+    if isinstance(value, bool):
+        return text.lower() == str(value).lower()
+    try:
+        return float(text) == float(value)
+    except (TypeError, ValueError):
+        return str(value) == text
+
+
 def _comparison_dashboard(study: Study, out: Path, stream) -> None:
     """With `dashboard.enabled`, the .rrd comparing the finished points, next to the results.
     A dashboard that cannot be written is a warning: it never loses the solved points."""
@@ -226,7 +235,17 @@ def _comparison_dashboard(study: Study, out: Path, stream) -> None:
         from ..model import load_robot
 
         points = [(dict(p.overrides), out / p.hash) for p in study.points]
-        path = write_study_dashboard(out, points, load_robot(study.config.robot))
+        selectors, others = [], []
+        for item in study.config.dashboard.compare_with:
+            if "=" in item and not Path(item).exists():
+                key, value = item.split("=", 1)
+                selectors.append((key.strip(), value.strip()))
+            else:
+                others.append(({"run": Path(item).name}, Path(item)))
+        if selectors:  # keep the points whose swept values match every selector
+            points = [(o, f) for o, f in points
+                      if all(_matches(o.get(k), v) for k, v in selectors)]
+        path = write_study_dashboard(out, points + others, load_robot(study.config.robot))
         if path is not None:
             print(f"[{study.name}] comparison dashboard: {path}", file=stream)
     except (UserError, OSError, ValueError) as exc:
