@@ -30,6 +30,7 @@ def mini_kick_run(tmp_path_factory):
 def test_run_converges_and_writes_every_stage(mini_kick_run):
     proc, out = mini_kick_run
     assert proc.returncode == 0, proc.stderr
+    assert "iter " in proc.stderr and "objective" in proc.stderr  # IPOPT progress of a single run
     (point,) = [p for p in out.iterdir() if p.is_dir() and not p.name.startswith(".")]
     summary = json.loads((point / "summary.json").read_text())
     assert summary["status"] == "converged"

@@ -88,6 +88,19 @@ class Progress:
             label = f" ({point.label})" if point.overrides else ""
             self._emit(f"  {point.hash} {status}{took}{label} | {self.line()}")
 
+    def solver(self, text: str, every: float = 10.0) -> None:
+        """The latest IPOPT iteration of a single running point: on a terminal in the status
+        line, elsewhere one line every `every` seconds."""
+        if not text:
+            return
+        if self.tty:
+            self._emit(f"{self.line()} | {text}")
+            return
+        now = self.clock()
+        if now - getattr(self, "_last_solver", -every) >= every:
+            self._last_solver = now
+            self._emit(f"  {text}")
+
     def close(self) -> None:
         if self.tty:
             self._emit(self.line(), final=True)

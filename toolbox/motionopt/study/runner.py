@@ -185,6 +185,9 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
                         prog.finished(point, record)
                     finished = []
                     done, _ = cf.wait(list(in_flight), timeout=1.0, return_when=cf.FIRST_COMPLETED)
+                    if len(in_flight) == 1 and not done:  # a single solve: show its iterations
+                        (only_point,) = in_flight.values()
+                        prog.solver(_last_iteration(out / only_point.hash / "solve.log"))
                     for fut in done:
                         point = in_flight.pop(fut)
                         record = _outcome(fut, point, store, study)
@@ -213,6 +216,21 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
         _comparison_dashboard(study, out, stream)
     report.seconds = time.monotonic() - t0
     return report
+
+
+def _last_iteration(log: Path) -> str:
+    """Last 'iter ...' line the point's solver wrote (pipeline's solve.log), or ''."""
+    try:
+        with open(log, "rb") as fh:
+            fh.seek(0, os.SEEK_END)
+            fh.seek(max(0, fh.tell() - 2048))
+            lines = fh.read().decode("utf-8", "replace").splitlines()
+    except OSError:
+        return ""
+    for line in reversed(lines):
+        if "iter " in line:
+            return line.strip()
+    return ""
 
 
 def _matches(value, text: str) -> bool:
