@@ -361,9 +361,9 @@ class Transcription:
         loads.append((key, [f.name() for f in funs], path))
 
     def _local_function(self, todo, loads):
-        """mo_hess_local (jy, hyy, hyz, hzz, c, basis) -> M = Lk^T H Lk with
+        """mo_hess_local (jy, hyy, hyz, hzz, c, basis) -> triu(M), M = Lk^T H Lk with
         H = Jy^T Phi_yy Jy + Jy^T Phi_yz + Phi_zy Jy + Phi_zz + c (c: the dynamics' curvature, or
-        nothing for Gauss-Newton): the per-point Hessian in local coefficients."""
+        nothing for Gauss-Newton): the per-point Hessian in local coefficients (upper triangle)."""
         curv = self._curvature_needed()
         key = self._key("local", curv)
         if key in self.cache:
@@ -387,10 +387,12 @@ class Transcription:
             hyy, hyz, hzz = ca.SX.sym("hyy", sp_yy), ca.SX.sym("hyz", sp_yz), ca.SX.sym("hzz", sp_zz)
             c = ca.SX.sym("c", sp_c)
             basis = ca.SX.sym("basis", 3 * (self.problem.spline.degree + 1))
+            # only upper triangles reach the output, so the symmetric halves are computed once
             cross = ca.mtimes(jy.T, hyz)
-            H = ca.mtimes(jy.T, ca.mtimes(hyy, jy)) + cross + cross.T + hzz + c
+            U = ca.triu(ca.mtimes(jy.T, ca.mtimes(hyy, jy)) + cross + cross.T + hzz + c)
+            H = U + ca.triu(U, False).T
             Lk = self._local_matrix(basis)
-            M = ca.mtimes(Lk.T, ca.mtimes(H, Lk))
+            M = ca.triu(ca.mtimes(Lk.T, ca.mtimes(H, Lk)))
             return [ca.Function(stem, [jy, hyy, hyz, hzz, c, basis], [M],
                                 ["jy", "hyy", "hyz", "hzz", "c", "basis"], ["m"], {"cse": True})]
 
@@ -593,7 +595,7 @@ class Transcription:
         g_parts = [self.linear_g] if self.n_linear_g else []
         J_parts = [ca.jacobian(self.linear_g, x)] if self.n_linear_g else []
         jac_dyn = self._fn("dyn")["jac_mo_dyn"]
-        out_y = ca.MX(jac_dyn.sparsity_in(1))
+        out_y = ca.MX.zeros(jac_dyn.sparsity_in(1))
         L = self.n_local
         for grp, A, b, n_z, Z, Y, starts, basis in self.maps:
             if not grp.n_g:
@@ -624,8 +626,9 @@ class Transcription:
     def hessian_function(self):
         """hess_lag for nlpsol: (x, p, lam_f, lam_g) -> triu(H).
 
-        Per point M_k = Lk^T H_k Lk in local coefficients; points with the same local coefficients
-        are summed first, then each sum is scattered to x: H = sum_start S^T (sum_k M_k) S."""
+        Per point M_k = Lk^T H_k Lk in local coefficients (upper triangle); points with the same
+        local coefficients are summed first, then each sum is scattered to x:
+        H = sum_start S^T (sum_k M_k) S."""
         lay = self.layout
         x, p = self.x, self.p
         lam_f = ca.MX.sym("lam_f")
@@ -651,10 +654,15 @@ class Transcription:
             for j, s in enumerate(uniq):
                 by_start.setdefault(s, []).append(sums[:, j])
         uniq = sorted(by_start)
-        blocks = [ca.reshape(sum(by_start[s][1:], by_start[s][0]), L, L) for s in uniq]
-        S = self._scatter(uniq)
-        H = ca.mtimes(S.T, ca.mtimes(ca.diagcat(*blocks), S)) if blocks else ca.MX(lay.n_x, lay.n_x)
-        H = ca.triu(H)
+        if uniq:
+            # U = triu(sum M_k): H = S^T (U + U^T - diag U) S = X + X^T - Diag(S^T diag U), X = S^T U S
+            blocks = [ca.reshape(sum(by_start[s][1:], by_start[s][0]), L, L) for s in uniq]
+            U = ca.diagcat(*blocks)
+            S = self._scatter(uniq)
+            X = ca.mtimes(S.T, ca.mtimes(U, S))
+            H = ca.triu(X) + ca.tril(X).T - ca.diag(ca.mtimes(S.T, ca.diag(U)))
+        else:
+            H = ca.MX(lay.n_x, lay.n_x)
         return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [H],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
@@ -674,12 +682,12 @@ class Transcription:
             sigma = ca.MX.sym("sigma")
             basis = ca.MX.sym("basis", local.size1_in(5))
             y = dyn(z)
-            jy = jac_dyn(z, ca.MX(jac_dyn.sparsity_in(1)))
+            jy = jac_dyn(z, ca.MX.zeros(jac_dyn.sparsity_in(1)))
             hyy, hyz, hzz, mu = hf(z, y, p, w, lam, sigma)
             if curv_here:
                 c = self._fn("curv")["mo_dyn_curv"](z, mu)
             else:
-                c = ca.MX(local.sparsity_in(4))
+                c = ca.MX.zeros(local.sparsity_in(4))
             M = local(jy, hyy, hyz, hzz, c, basis)
             self.cache[key] = ca.Function("mo_point_hess_" + _tag(grp), [z, p, w, lam, sigma, basis], [M])
         return self.cache[key]
