@@ -64,12 +64,20 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
         x = out.x
     refine = disc.get("refinement") or {}
     rounds = 0
+    previous = None
     while True:
         out = solve(problem, s_con, x0=x, options=solver, cache=cache, progress=progress,
                     time_limit=_remaining(time_limit, started),
                     label=f"[round {rounds}] " if rounds else "")
         total_iter += out.iterations
         total_time += out.solve_seconds
+        if previous is not None and not out.converged:
+            # a refinement round that fails keeps the last converged solution and its check
+            print(f"refinement round {rounds} did not converge ({out.solver_status}); keeping round "
+                  f"{rounds - 1}", file=progress or sys.stderr, flush=True)
+            out, ver, s_con = previous
+            rounds -= 1
+            break
         x = out.x
         ver = verify(problem, out.solution, dense_factor=int(disc.get("dense_factor", 10)),
                      tol=float(refine.get("tolerance", 0.01)), dyn_function=cache.get("dyn"))
@@ -83,8 +91,17 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
             break
         extra = sorted({round(s, 9) for pts in ver.worst_points.values() for s in pts})
         new = np.setdiff1d(np.round(extra, 9), np.round(s_con, 9))
+        # closure rows come with every constraint point: never ask for more equalities than
+        # there are variables (IPOPT refuses: Not_Enough_Degrees_Of_Freedom)
+        per_point = 6 * len(problem.setup.extra_contacts)
+        if per_point:
+            budget = (problem.layout.n_x - 1) // per_point - len(s_con)
+            if budget < new.size:
+                new = new[np.linspace(0, new.size - 1, max(budget, 0)).astype(int)] if budget > 0 \
+                    else new[:0]
         if new.size == 0:
             break
+        previous = (out, ver, s_con)
         s_con = np.union1d(s_con, new)
         rounds += 1
     out.iterations, out.solve_seconds = total_iter, total_time
