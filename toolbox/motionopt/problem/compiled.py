@@ -40,17 +40,18 @@ def library_path(stem: str, *key_parts: str, opt: str = DEFAULT_OPT) -> Path:
     return cache_dir("codegen") / f"{stem}_{key}.so"
 
 
-def build_libraries(todo: list, opt: str = DEFAULT_OPT, workers: int = 1) -> float:
+def build_libraries(todo: list, opt: str = DEFAULT_OPT, workers: int = 1) -> dict:
     """Compile [(path, source), ...] (the missing libraries) in `workers` parallel compiler runs;
-    returns the wall time [s]."""
-    t0 = time.perf_counter()
-    if not todo:
-        return 0.0
+    returns {library stem: wall time [s]} (the largest first)."""
+    def one(path, source):
+        t0 = time.perf_counter()
+        _build(Path(path), source, opt, verbose=False)
+        return Path(path).stem, time.perf_counter() - t0
+
+    # largest sources first, so the long compiles start at once and the small ones fill in
+    todo = sorted(todo, key=lambda item: -len(item[1]))
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        jobs = [pool.submit(_build, Path(path), source, opt, verbose=False) for path, source in todo]
-        for job in jobs:
-            job.result()
-    return time.perf_counter() - t0
+        return dict(job.result() for job in [pool.submit(one, p, s) for p, s in todo])
 
 
 def load(name: str, path: Path):

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -113,20 +112,14 @@ def _point_outputs(problem: MotionProblem, pt: PointSymbols, group: Group, w):
 HESSIANS = ("exact", "gauss-newton", "exact-constraints", "limited-memory")
 
 
-def _derivation_tag() -> str:
-    """Hash of the code that builds and differentiates the per-point Functions (this module and
-    compiled.py): with the C source of the dynamics it keys the libraries of the dynamics' Jacobian
-    and curvature, so a warm run loads them without building their symbolic graphs."""
-    from . import compiled
+def _code_key(*methods) -> str:
+    """Hash of the source of the methods that build a large per-point Function: with the C source
+    of the dynamics it keys the libraries of the dynamics' Jacobian, curvature and local assembly,
+    so a warm run loads them without building their symbolic graphs (and an edit of that code
+    builds new ones)."""
+    import inspect
 
-    global _TAG
-    if _TAG is None:
-        _TAG = content_hash(Path(__file__).read_text(encoding="utf-8"),
-                            Path(compiled.__file__).read_text(encoding="utf-8"))
-    return _TAG
-
-
-_TAG = None
+    return content_hash(*(inspect.getsource(m) for m in methods))
 
 
 def _sparsity_text(sp: ca.Sparsity) -> str:
@@ -191,8 +184,11 @@ class Transcription:
             self._local_function(todo, loads)
         sym = time.perf_counter() - t0
         if todo:
-            self.timing["compile"] += build_libraries(todo, workers=self.threads)
-            self.timing["libraries_built"] += len(todo)
+            t1 = time.perf_counter()
+            built = build_libraries(todo, workers=self.threads)
+            self.timing["compile"] += time.perf_counter() - t1
+            self.timing["libraries_built"] += len(built)
+            self.timing.setdefault("libraries", {}).update(built)
         for key, names, path in loads:
             self.cache[key] = {n: load_external(n, path) for n in names}
         self.timing["symbolic"] += sym
@@ -236,17 +232,18 @@ class Transcription:
         """mo_dyn, jac_mo_dyn (z, out_y) -> Jy (casadi's Jacobian convention, so MX AD through the
         compiled mo_dyn uses it) and, for the exact Hessian, mo_dyn_curv (z, mu) -> Hess(mu . y)."""
         dyn, dyn_src = self._dyn_sx()
-        tag = _derivation_tag()
-        want = [("dyn", "mo_dyn", lambda: [dyn, self._jacobian_sx()], ["mo_dyn", "jac_mo_dyn"])]
+        want = [("dyn", "mo_dyn", lambda: [dyn, self._jacobian_sx()], ["mo_dyn", "jac_mo_dyn"],
+                 _code_key(Transcription._dyn_sx, Transcription._jacobian_sx))]
         if self._curvature_needed():
-            want.append(("curv", "mo_dyn_curv", self._curvature_sx, ["mo_dyn_curv"]))
-        for key, stem, make, names in want:
+            want.append(("curv", "mo_dyn_curv", self._curvature_sx, ["mo_dyn_curv"],
+                         _code_key(Transcription._curvature_sx)))
+        for key, stem, make, names, code in want:
             if self._key(key) in self.cache:
                 continue
             if not self.compile:
                 self.cache[self._key(key)] = {f.name(): f for f in make()}
                 continue
-            path = library_path(stem, dyn_src, tag, stem)
+            path = library_path(stem, dyn_src, code, stem)
             if not path.is_file():
                 todo.append((path, generate(make())))
             loads.append((self._key(key), names, path))
@@ -376,7 +373,8 @@ class Transcription:
         stem = "mo_hess_local" if curv else "mo_hess_local_gn"
         path = None
         if self.compile:
-            path = library_path(stem, dyn_src, _derivation_tag(), stem, str(self.n_local),
+            code = _code_key(Transcription._local_function, Transcription._local_matrix)
+            path = library_path(stem, dyn_src, code, stem, str(self.n_local),
                                 *(_sparsity_text(sp) for sp in (sp_jy, sp_c, sp_yy, sp_yz, sp_zz)))
             if path.is_file():
                 loads.append((key, [stem], path))

@@ -1,0 +1,226 @@
+"""Optimizer speed on the Talos studies: one IPOPT solve per variant, side by side in one run.
+
+For each study (first point, its own constraint points, from the default guess; no friction
+continuation, no refinement rounds) and each variant, prints: status, iterations, criterion, solve
+time, the wall time spent in each NLP Function (casadi's t_wall_nlp_*) and in IPOPT itself (the
+rest), the build time split into symbolic construction and compilation, and ratios to the
+finite-difference baseline and to the first variant.
+
+Variants (names for --variants):
+  exact        exact Hessian, compiled Functions (built before timing: the cached case)
+  cold         the same, compiled in a fresh temporary cache (build time = cold compile)
+  exact-con    exact curvature at constraint points only, Gauss-Newton elsewhere
+  gn           Gauss-Newton Hessian (no dynamics curvature)
+  lbfgs        IPOPT's limited-memory Hessian, exact first derivatives
+  sx           exact Hessian, interpreted SX (casadi's virtual machine, no compiler)
+  fd           baseline: IPOPT's finite-difference Jacobian and gradient (of the compiled f, g)
+               with the limited-memory Hessian
+
+    python benchmarks/solve.py                       # kick, throw, lift: exact lbfgs fd
+    python benchmarks/solve.py --studies kick --variants exact,cold,exact-con,gn,lbfgs,sx,fd
+    python benchmarks/solve.py --quick               # mini_kick and kick, exact and lbfgs only
+
+Every variant runs in a fresh process (an IPOPT run cannot be killed from inside Python, and
+compiled libraries stay loaded). A variant that exceeds --time-limit is reported as such. The
+machine may be shared: the load average is printed before every variant.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDIES = ROOT / "studies"
+DEFAULT_STUDIES = ("kick", "throw", "lift")
+DEFAULT_VARIANTS = ("exact", "lbfgs", "fd")
+VARIANTS = {
+    "exact": {"hessian": "exact", "compile": True},
+    "cold": {"hessian": "exact", "compile": True, "cold": True},
+    "exact-con": {"hessian": "exact-constraints", "compile": True},
+    "gn": {"hessian": "gauss-newton", "compile": True},
+    "lbfgs": {"hessian": "limited-memory", "compile": True},
+    "sx": {"hessian": "exact", "compile": False},
+    "fd": {"hessian": "limited-memory", "compile": True,
+           "ipopt": {"jacobian_approximation": "finite-difference-values",
+                     "gradient_approximation": "finite-difference-values"}},
+}
+FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+
+
+def machine_facts() -> str:
+    import casadi
+
+    cpu = "unknown"
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next(ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    cc = subprocess.run(["cc", "--version"], capture_output=True, text=True).stdout.splitlines()
+    return (f"nproc {os.cpu_count()}, CPU {cpu}, Python {platform.python_version()}, "
+            f"casadi {casadi.__version__}, {cc[0] if cc else 'no cc'}")
+
+
+def study_config(name: str) -> dict:
+    """Resolved plain config of the first point of studies/<name>.yaml."""
+    from motionopt.study.loader import load_study
+
+    def thaw(v):
+        if isinstance(v, dict):
+            return {k: thaw(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [thaw(x) for x in v]
+        return v
+
+    return thaw(dict(load_study(STUDIES / f"{name}.yaml").points[0].resolved()))
+
+
+def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_iter: int,
+                time_limit: float) -> dict:
+    """One solve (in this process): build, then solve; the record printed as JSON."""
+    import numpy as np
+
+    from motionopt.problem.build import build_problem
+    from motionopt.solve import solve
+
+    spec = VARIANTS[variant]
+    config = study_config(study)
+    problem = build_problem(config)
+    s_con = np.linspace(0.0, 1.0, int(config["discretization"]["constraint_points"]))
+    ipopt = {"max_wall_time": float(time_limit), **spec.get("ipopt", {})}
+    options = {"hessian": spec["hessian"], "compile": spec["compile"], "threads": threads,
+               "tol": float(config["solver"].get("tol", 1e-6)), "max_iter": max_iter,
+               "linear_solver": linear_solver, "options": ipopt}
+    cache: dict = {}
+    t0 = time.perf_counter()
+    out = solve(problem, s_con, options={**options, "max_iter": 0}, cache=cache)  # build only
+    build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    out2 = solve(problem, s_con, options=options, cache=cache)
+    wall = time.perf_counter() - t0
+    t = out2.timing
+    funcs = {k: t.get(f"t_wall_{k}", 0.0) for k in FUNCTIONS}
+    return {"study": study, "variant": variant, "status": out2.status, "solver_status": out2.solver_status,
+            "iterations": out2.iterations, "criterion": out2.criterion, "T": out2.solution.T,
+            "solve": out2.solve_seconds, "wall": wall, "functions": funcs,
+            "ipopt": out2.solve_seconds - sum(funcs.values()),
+            "build": build, "build_symbolic": out.timing["build_symbolic"],
+            "build_compile": out.timing["build_compile"], "libraries": out.timing["libraries_built"],
+            "setup": out2.build_seconds, "n_x": problem.layout.n_x, "n_g": int(out2.lam_g.size),
+            "threads": threads, "max_violation": out2.max_violation_points}
+
+
+def _child(args) -> int:
+    rec = run_variant(args.study, args.variant, args.threads, args.linear_solver, args.max_iter,
+                      args.time_limit)
+    print("RECORD " + json.dumps(rec))
+    return 0
+
+
+def _spawn(study, variant, args) -> dict:
+    env = dict(os.environ)
+    env.setdefault("OMP_NUM_THREADS", "1")        # MUMPS / OpenBLAS: no spinning threads
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    tmp = None
+    if VARIANTS[variant].get("cold"):
+        tmp = tempfile.TemporaryDirectory(prefix="motionopt-bench-")
+        env["MOTIONOPT_CACHE_DIR"] = tmp.name
+    cmd = [sys.executable, __file__, "--child", "--study", study, "--variant", variant,
+           "--threads", str(args.threads), "--linear-solver", args.linear_solver,
+           "--max-iter", str(args.max_iter), "--time-limit", str(args.time_limit)]
+    try:
+        proc = subprocess.run(cmd, env=env, capture_output=True, text=True,
+                              timeout=args.time_limit * 2 + 3600)
+    except subprocess.TimeoutExpired:
+        return {"study": study, "variant": variant, "status": "killed"}
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    for line in proc.stdout.splitlines():
+        if line.startswith("RECORD "):
+            return json.loads(line[7:])
+    tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
+    return {"study": study, "variant": variant, "status": "error: " + " | ".join(tail)}
+
+
+def _row(rec: dict, base: dict | None, fd: dict | None) -> str:
+    if "iterations" not in rec:
+        return f"  {rec['variant']:<10} {rec['status']}"
+    f = rec["functions"]
+    ratio_fd = (f"{fd['solve'] / rec['solve']:6.1f}x" if fd and "solve" in fd and rec["solve"] > 0
+                else "      ")
+    ratio_base = (f"{rec['solve'] / base['solve']:6.2f}x" if base and "solve" in base and base["solve"] > 0
+                  else "      ")
+    return (f"  {rec['variant']:<10} {rec['status']:<15} {rec['iterations']:5d} {rec['criterion']:11.5g} "
+            f"{rec['solve']:8.2f} {f['nlp_f'] + f['nlp_g']:7.2f} {f['nlp_grad_f']:7.2f} "
+            f"{f['nlp_jac_g']:7.2f} {f['nlp_hess_l']:7.2f} {rec['ipopt']:7.2f} "
+            f"{rec['solve'] / max(rec['iterations'], 1) * 1e3:7.1f} "
+            f"{rec['build_symbolic']:6.1f} {rec['build_compile']:7.1f} {ratio_fd} {ratio_base}")
+
+
+HEADER = ("  variant    status          iters   criterion  solve[s]  f,g[s] grad[s]  jac[s] hess[s] "
+          "ipopt[s] ms/iter sym[s] comp[s]  fd/this this/1st")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--studies", default=",".join(DEFAULT_STUDIES),
+                        help="comma-separated study names in studies/ (default kick,throw,lift)")
+    parser.add_argument("--variants", default=",".join(DEFAULT_VARIANTS),
+                        help=f"comma-separated, from {', '.join(VARIANTS)} (default exact,lbfgs,fd)")
+    parser.add_argument("--quick", action="store_true", help="mini_kick and kick, exact and lbfgs")
+    parser.add_argument("--threads", type=int, default=os.cpu_count() or 1,
+                        help="per-point evaluation threads (default: cores)")
+    parser.add_argument("--linear-solver", default="mumps", help="IPOPT linear_solver (default mumps)")
+    parser.add_argument("--max-iter", type=int, default=3000)
+    parser.add_argument("--time-limit", type=float, default=600.0,
+                        help="IPOPT max_wall_time per variant [s] (default 600)")
+    parser.add_argument("--json", help="also write the records to this file")
+    parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--study", help=argparse.SUPPRESS)
+    parser.add_argument("--variant", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.child:
+        return _child(args)
+    studies = ["mini_kick", "kick"] if args.quick else [s for s in args.studies.split(",") if s]
+    variants = ["exact", "lbfgs"] if args.quick else [v for v in args.variants.split(",") if v]
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown:
+        parser.error(f"unknown variant(s) {', '.join(unknown)}; known: {', '.join(VARIANTS)}")
+    print(machine_facts())
+    print(f"threads {args.threads}, linear solver {args.linear_solver}, OMP/OpenBLAS threads "
+          f"{os.environ.get('OMP_NUM_THREADS', '1')}, time limit {args.time_limit:g} s per variant")
+    records = []
+    for study in studies:
+        if not (STUDIES / f"{study}.yaml").is_file():
+            print(f"{study}: skipped (studies/{study}.yaml does not exist)")
+            continue
+        print(f"\n{study}:")
+        recs = {}
+        for v in variants:
+            load = os.getloadavg()[0]
+            recs[v] = rec = _spawn(study, v, args)
+            rec["load_before"] = load
+            records.append(rec)
+            if "n_x" in rec and len(recs) == 1:
+                print(f"  {rec['n_x']} variables, {rec['n_g']} constraint rows")
+                print(HEADER)
+            print(_row(rec, recs[variants[0]], recs.get("fd")) + f"   (load {load:.1f})", flush=True)
+        if "fd" in recs and "solve" in recs["fd"]:
+            print("  fd/this: the finite-difference baseline's solve time over this variant's (same run)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(records, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(ROOT / "toolbox"))
+    sys.exit(main())
