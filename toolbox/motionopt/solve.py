@@ -42,6 +42,8 @@ class SolveOutcome:
     solution: Solution
     timing: dict = field(default_factory=dict)
     max_violation_points: float = 0.0
+    lam_x: np.ndarray | None = None           # bound multipliers (for warm starts)
+    g_keys: list | None = None                # Transcription.row_keys() of lam_g's rows
 
     @property
     def converged(self) -> bool:
@@ -129,12 +131,31 @@ def default_threads() -> int:
         return os.cpu_count() or 1
 
 
+def _warm_multipliers(tr: Transcription, warm: SolveOutcome) -> tuple[np.ndarray, np.ndarray]:
+    """(lam_x0, lam_g0) from a previous outcome of the same problem: rows with the same key keep
+    their multiplier, new rows (added constraint points) start at zero."""
+    lam_x = np.zeros(tr.layout.n_x) if warm.lam_x is None else np.asarray(warm.lam_x, float)
+    old = dict(zip(warm.g_keys or [], warm.lam_g))
+    return lam_x, np.array([old.get(k, 0.0) for k in tr.row_keys()])
+
+
+WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
+                      "warm_start_bound_frac": 1e-9, "warm_start_slack_bound_push": 1e-9,
+                      "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9,
+                      "mu_init": 1e-6}
+
+
 def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = None,
           c_r: float | None = None, options: dict | None = None, cache: dict | None = None,
-          progress=None, time_limit: float | None = None, label: str = "") -> SolveOutcome:
+          progress=None, time_limit: float | None = None, label: str = "",
+          warm: SolveOutcome | None = None) -> SolveOutcome:
     """One IPOPT solve on the given constraint points. `options` is the study's `solver` section
     (plus, for programmatic callers, `threads`: per-point evaluation threads, default
-    `default_threads()`)."""
+    `default_threads()`).
+
+    `warm`: a previous outcome of the same problem (e.g. before constraint points were added or
+    c_r changed): IPOPT starts from its x and multipliers (`WARM_START_OPTIONS`, overridable in
+    `options["options"]`); `x0` defaults to its x."""
     opts = {"hessian": "gauss-newton", "tol": 1e-6, "max_iter": 500, "linear_solver": "mumps",
             "print_level": 0, "compile": False, "options": {}, "threads": None}
     opts.update(options or {})
@@ -150,6 +171,8 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         ipopt["max_wall_time"] = float(time_limit)
     if hessian == "limited-memory":
         ipopt["hessian_approximation"] = "limited-memory"
+    if warm is not None:
+        ipopt.update(WARM_START_OPTIONS)
     ipopt.update(opts.get("options") or {})
     nlp_opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
     nlp_opts.update(tr.solver_functions(hessian=ipopt.get("hessian_approximation") != "limited-memory"))
@@ -158,12 +181,16 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         nlp_opts["iteration_callback"] = cb
     solver = ca.nlpsol("motion", "ipopt", tr.nlp(), nlp_opts)
     build = time.perf_counter() - t0
-    x0 = default_guess(problem) if x0 is None else np.asarray(x0, float)
-    x0 = np.clip(x0, tr.lbx, tr.ubx)
+    if x0 is None:
+        x0 = default_guess(problem) if warm is None else warm.x
+    x0 = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
     friction = 1.0 if problem.setup.friction else 0.0
     p = [problem.setup.c_r if c_r is None else c_r, friction]
+    args = {"x0": x0, "p": p, "lbx": tr.lbx, "ubx": tr.ubx, "lbg": tr.lbg, "ubg": tr.ubg}
+    if warm is not None:
+        args["lam_x0"], args["lam_g0"] = _warm_multipliers(tr, warm)
     t1 = time.perf_counter()
-    res = solver(x0=x0, p=p, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
+    res = solver(**args)
     elapsed = time.perf_counter() - t1
     stats = solver.stats()
     solver_status = stats.get("return_status", "unknown")
@@ -177,7 +204,8 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         status=_STATUS.get(solver_status, "failed"), solver_status=solver_status,
         iterations=int(stats.get("iter_count", 0)), solve_seconds=elapsed, build_seconds=build,
         criterion=float(res["f"]), x=x, lam_g=np.array(res["lam_g"]).ravel(),
-        solution=solution_from_x(problem, x, tr.s_con), timing=timing, max_violation_points=viol)
+        solution=solution_from_x(problem, x, tr.s_con), timing=timing, max_violation_points=viol,
+        lam_x=np.array(res["lam_x"]).ravel(), g_keys=tr.row_keys())
 
 
 def stream_for(quiet: bool):

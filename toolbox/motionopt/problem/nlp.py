@@ -690,6 +690,24 @@ class Transcription:
             self.cache[key] = ca.Function("mo_point_hess_" + _tag(grp), [z, p, w, lam, sigma, basis], [M])
         return self.cache[key]
 
+    def row_keys(self) -> list:
+        """One hashable key per row of g: (term name, s or None, row within the term): rows of
+        another transcription of the same problem with the same key are the same constraint (to
+        carry multipliers over when constraint points are added)."""
+        keys = [None] * self.g.numel()
+        for label, grp, sl in self.g_index:
+            if grp is None:
+                for i in range(sl.stop - sl.start):
+                    keys[sl.start + i] = (label, None, i)
+                continue
+            row = sl.start
+            for s in grp.s:
+                for block, _, size in grp.rows:
+                    for i in range(size):
+                        keys[row] = (block.name, round(float(s), 9), i)
+                        row += 1
+        return keys
+
     def nlp(self) -> dict:
         return {"x": self.x, "p": self.p, "f": self.f, "g": self.g}
 

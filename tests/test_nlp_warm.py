@@ -1,0 +1,40 @@
+"""Warm starts: a solve started from a previous outcome's x and multipliers (rows matched by key
+when constraint points are added) converges in a fraction of the iterations (mini_biped, SX)."""
+
+import numpy as np
+import pytest
+
+from motionopt.problem.build import build_problem
+from motionopt.problem.nlp import Transcription
+from motionopt.solve import solve
+
+from optim_cases import study_config
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return build_problem(study_config("mini_kick"))
+
+
+def test_row_keys_identify_rows_across_constraint_grids(problem):
+    s_con = np.linspace(0, 1, 13)
+    a = Transcription(problem, s_con, hessian="limited-memory", cache={})
+    b = Transcription(problem, np.union1d(s_con, [0.3]), hessian="limited-memory", cache={})
+    ka, kb = a.row_keys(), b.row_keys()
+    assert len(set(ka)) == len(ka) == a.g.numel()
+    assert set(ka) < set(kb)
+    added = set(kb) - set(ka)
+    assert {k[1] for k in added} == {0.3}
+
+
+def test_warm_start_after_adding_points(problem):
+    opts = {**problem.config["solver"], "compile": False, "threads": 1}
+    s_con = np.linspace(0, 1, 13)
+    cache = {}
+    cold = solve(problem, s_con, options=opts, cache=cache)
+    assert cold.status == "converged"
+    s_new = np.union1d(s_con, [0.21, 0.62])
+    warm = solve(problem, s_new, options=opts, cache=cache, warm=cold)
+    assert warm.status == "converged"
+    assert warm.iterations <= max(5, cold.iterations // 3)
+    assert warm.criterion == pytest.approx(cold.criterion, rel=1e-3)  # two more points, same optimum
