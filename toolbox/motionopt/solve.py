@@ -6,7 +6,6 @@ An infeasible or unconverged problem is a result, not an exception: the caller w
 from __future__ import annotations
 
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -206,7 +205,3 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         criterion=float(res["f"]), x=x, lam_g=np.array(res["lam_g"]).ravel(),
         solution=solution_from_x(problem, x, tr.s_con), timing=timing, max_violation_points=viol,
         lam_x=np.array(res["lam_x"]).ravel(), g_keys=tr.row_keys())
-
-
-def stream_for(quiet: bool):
-    return None if quiet else sys.stderr
