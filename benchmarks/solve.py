@@ -7,8 +7,14 @@ rest), the build time split into symbolic construction and compilation, and rati
 finite-difference baseline and to the first variant.
 
 Variants (names for --variants):
-  exact        exact Hessian, compiled Functions (built before timing: the cached case)
+  exact        exact Hessian, compiled Functions (built before timing: the cached case), solve()'s
+               default IPOPT options
+  adaptive     exact Hessian, IPOPT mu_strategy adaptive
   cold         the same, compiled in a fresh temporary cache (build time = cold compile)
+  monotone     exact Hessian, IPOPT mu_strategy monotone (instead of adaptive)
+  warm         after an exact solve, the warm re-solve (x and multipliers) with the constraint points
+               a refinement round adds (dense check, violations > 1%; 3 fixed points if none):
+               the row shows the re-solve
   exact-con    exact curvature at constraint points only, Gauss-Newton elsewhere
   gn           Gauss-Newton Hessian (no dynamics curvature)
   lbfgs        IPOPT's limited-memory Hessian, exact first derivatives
@@ -44,6 +50,9 @@ DEFAULT_VARIANTS = ("exact", "lbfgs", "fd")
 VARIANTS = {
     "exact": {"hessian": "exact", "compile": True},
     "cold": {"hessian": "exact", "compile": True, "cold": True},
+    "monotone": {"hessian": "exact", "compile": True, "ipopt": {"mu_strategy": "monotone"}},
+    "adaptive": {"hessian": "exact", "compile": True, "ipopt": {"mu_strategy": "adaptive"}},
+    "warm": {"hessian": "exact", "compile": True, "warm": True},
     "exact-con": {"hessian": "exact-constraints", "compile": True},
     "gn": {"hessian": "gauss-newton", "compile": True},
     "lbfgs": {"hessian": "limited-memory", "compile": True},
@@ -91,8 +100,10 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     from motionopt.problem.build import build_problem
     from motionopt.solve import solve
 
+    from motionopt.posture import resolve_postures
+
     spec = VARIANTS[variant]
-    config = study_config(study)
+    config, _ = resolve_postures(study_config(study))  # postures the study solves (lift)
     problem = build_problem(config)
     s_con = np.linspace(0.0, 1.0, int(config["discretization"]["constraint_points"]))
     ipopt = {"max_wall_time": float(time_limit), **spec.get("ipopt", {})}
@@ -103,8 +114,18 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     t0 = time.perf_counter()
     out = solve(problem, s_con, options={**options, "max_iter": 0}, cache=cache)  # build only
     build = time.perf_counter() - t0
+    first = None
+    if spec.get("warm"):
+        from motionopt.verify import verify
+
+        first = solve(problem, s_con, options=options, cache=cache)
+        # the points a refinement round would add: where the dense check sees violations > 1%
+        ver = verify(problem, first.solution, dense_factor=10, tol=0.01)
+        extra = sorted({round(x, 9) for pts in ver.worst_points.values() for x in pts})
+        s_con = np.union1d(s_con, extra or [0.21, 0.46, 0.79])
+        solve(problem, s_con, options={**options, "max_iter": 0}, cache=cache)  # build the new groups
     t0 = time.perf_counter()
-    out2 = solve(problem, s_con, options=options, cache=cache)
+    out2 = solve(problem, s_con, options=options, cache=cache, warm=first)
     wall = time.perf_counter() - t0
     t = out2.timing
     funcs = {k: t.get(f"t_wall_{k}", 0.0) for k in FUNCTIONS}
@@ -115,7 +136,8 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
             "build": build, "build_symbolic": out.timing["build_symbolic"],
             "build_compile": out.timing["build_compile"], "libraries": out.timing["libraries_built"],
             "setup": out2.build_seconds, "n_x": problem.layout.n_x, "n_g": int(out2.lam_g.size),
-            "threads": threads, "max_violation": out2.max_violation_points}
+            "threads": threads, "max_violation": out2.max_violation_points,
+            "first_iterations": None if first is None else first.iterations}
 
 
 def _child(args) -> int:

@@ -130,6 +130,12 @@ def default_threads() -> int:
         return os.cpu_count() or 1
 
 
+# Measured (docs/performance.md, Solve): on the Talos kick and lift the monotone barrier update
+# needs about as many iterations as 'adaptive' but half the factorizations (fewer inertia
+# corrections at very small mu), so IPOPT's own time halves. A study's solver.options override it.
+IPOPT_DEFAULTS = {"mu_strategy": "monotone"}
+
+
 def _warm_multipliers(tr: Transcription, warm: SolveOutcome) -> tuple[np.ndarray, np.ndarray]:
     """(lam_x0, lam_g0) from a previous outcome of the same problem: rows with the same key keep
     their multiplier, new rows (added constraint points) start at zero."""
@@ -165,7 +171,7 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
                        threads=threads)
     ipopt = {"tol": float(opts["tol"]), "max_iter": int(opts["max_iter"]),
              "linear_solver": opts["linear_solver"], "print_level": int(opts["print_level"]),
-             "sb": "yes", "mu_strategy": "adaptive"}
+             "sb": "yes", **IPOPT_DEFAULTS}
     if time_limit:
         ipopt["max_wall_time"] = float(time_limit)
     if hessian == "limited-memory":

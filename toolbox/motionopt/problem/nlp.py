@@ -498,8 +498,10 @@ class Transcription:
             cols.extend(idx[keep])
         return _sparse_sum(rows, cols, np.ones(len(rows)), (len(starts) * L, self.layout.n_x))
 
-    def _mapped(self, fun, N: int):
-        if self.threads > 1 and N > 1:
+    def _mapped(self, fun, N: int, heavy: bool = True):
+        """fun.map over N points; in threads for the heavy per-point Functions (Jacobian and
+        Hessian points: ~0.1-0.3 ms each), serially for the cheap ones (threads cost more)."""
+        if heavy and self.threads > 1 and N > 1:
             return fun.map(N, "thread", min(self.threads, N))
         return fun.map(N, "serial")
 
@@ -544,9 +546,9 @@ class Transcription:
             N = len(grp.s)
             A, b, n_z = self.point_map(grp.s)
             Z = ca.reshape(ca.mtimes(A, x) + b, n_z, N)
-            Y = self._mapped(dyn, N)(Z)
+            Y = self._mapped(dyn, N, heavy=False)(Z)
             outer = self._fn("group", grp.con, grp.instant)["mo_" + _tag(grp)]
-            OBJ, G = self._mapped(outer, N)(Z, Y, ca.repmat(p, 1, N), ca.DM(grp.w).T)
+            OBJ, G = self._mapped(outer, N, heavy=False)(Z, Y, ca.repmat(p, 1, N), ca.DM(grp.w).T)
             f = f + ca.sum2(OBJ)
             if grp.n_g:
                 start = sum(int(part.numel()) for part in g_parts)
@@ -578,7 +580,7 @@ class Transcription:
         for grp, A, b, n_z, Z, Y, starts, basis in self.maps:
             N = len(grp.s)
             fg = self._fn("group", grp.con, grp.instant)["mo_" + _tag(grp) + "_grad"]
-            OBJ, GL = self._mapped(fg, N)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, basis)
+            OBJ, GL = self._mapped(fg, N, heavy=False)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, basis)
             f = f + ca.sum2(OBJ)
             grad = grad + ca.mtimes(self._scatter(starts).T, ca.vec(GL))
         if self.time_cost:
