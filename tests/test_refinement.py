@@ -1,5 +1,8 @@
 """Adaptive refinement, c_r continuation and the static posture solver on the small biped."""
 
+import io
+import re
+
 import numpy as np
 import pytest
 
@@ -13,22 +16,36 @@ from optim_cases import study_config
 
 def test_refinement_adds_points_until_the_dense_check_passes():
     """With 4 constraint points and a voltage limit tight enough to be active, the limit is violated
-    between points; refinement inserts the violating dense points and re-solves warm until the
-    dense violation is <= 1%."""
+    between points; refinement adds the violating dense points to the voltage limit only (the
+    constraint grid and the other terms keep their points) and re-solves warm until the dense
+    violation is <= 1%."""
     config = study_config("mini_kick", **{"discretization.constraint_points": 4,
-                                          "discretization.refinement": {"enabled": False}})
+                                          "discretization.refinement": {"enabled": True,
+                                                                        "tolerance": 0.01,
+                                                                        "max_rounds": 4}})
     (voltage,) = [c for c in config["constraints"] if c["type"] == "voltage_limits"]
     voltage["scale"] = 0.35
     problem = build_problem(config)
-    out0, ver0, rounds0, s0 = optimize(problem, solver=dict(config["solver"]))
-    assert out0.converged and rounds0 == 0
-    assert ver0.max_violation > 0.01  # the coarse grid really misses violations
-    config["discretization"]["refinement"] = {"enabled": True, "tolerance": 0.01, "max_rounds": 4}
-    problem = build_problem(config)
-    out, ver, rounds, s_con = optimize(problem, solver=dict(config["solver"]))
+    log = io.StringIO()
+    out, ver, rounds, s_con = optimize(problem, solver=dict(config["solver"]), progress=log)
+    checks = re.findall(r"^dense check: worst violation (\S+) \((.*)\)$", log.getvalue(), re.M)
+    # the coarse grid really misses violations, of the voltage limit only
+    first = {name: float(v) for name, v in (item.rsplit(" ", 1) for item in checks[0][1].split(", "))}
+    assert float(checks[0][0]) > 0.01
+    assert {name for name, v in first.items() if v > 0.01} == {"voltage_limits"}
     assert out.converged
-    assert rounds >= 1 and len(s_con) > 4
     assert ver.max_violation <= 0.01
+    assert rounds >= 1 and len(checks) == rounds + 1
+    assert np.array_equal(s_con, np.linspace(0, 1, 4))  # every term keeps the base grid
+    refinement_points = {k: len(v) for k, v in out.extra_points.items()}
+    assert refinement_points.keys() == {"voltage_limits"}
+    assert refinement_points["voltage_limits"] == sum(
+        int(n) for n in re.findall(r"^refinement round \d+: voltage_limits \+(\d+) points$",
+                                   log.getvalue(), re.M))
+    assert not set(np.round(out.extra_points["voltage_limits"], 9)) & set(np.round(s_con, 9))
+    # the added points are points of the dense check (multiples of 1 / (10 (4 - 1)))
+    k = out.extra_points["voltage_limits"] * 30
+    assert np.allclose(k, np.round(k), atol=1e-6)
 
 
 def test_continuation_on_c_r_ends_on_the_stiff_problem():

@@ -43,7 +43,11 @@ class _Tee:
 
 
 def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
-    """Continuation on c_r, then refinement rounds; returns (outcome, verification, rounds, s_con)."""
+    """Continuation on c_r, then refinement rounds; returns (outcome, verification, rounds, s_con).
+
+    s_con is the constraint grid (linspace of `constraint_points`), the same in every round: a
+    refinement round adds the dense points where a per-point term was violated to that term only
+    (`outcome.extra_points`: term name -> s values; their counts are the refinement points)."""
     from .solve import solve
     from .verify import verify
 
@@ -63,46 +67,53 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
         total_time += out.solve_seconds
         x = out.x
     refine = disc.get("refinement") or {}
+    tol = float(refine.get("tolerance", 0.01))
+    extra: dict = {}  # term name -> refinement points (off s_con) of that term
     rounds = 0
     previous = None
     while True:
         out = solve(problem, s_con, x0=x, options=solver, cache=cache, progress=progress,
                     time_limit=_remaining(time_limit, started),
-                    label=f"[round {rounds}] " if rounds else "")
+                    label=f"[round {rounds}] " if rounds else "", extra_points=extra or None)
         total_iter += out.iterations
         total_time += out.solve_seconds
         if previous is not None and not out.converged:
             # a refinement round that fails keeps the last converged solution and its check
             print(f"refinement round {rounds} did not converge ({out.solver_status}); keeping round "
                   f"{rounds - 1}", file=progress or sys.stderr, flush=True)
-            out, ver, s_con = previous
+            out, ver, extra = previous
             rounds -= 1
             break
         x = out.x
         ver = verify(problem, out.solution, dense_factor=int(disc.get("dense_factor", 10)),
-                     tol=float(refine.get("tolerance", 0.01)), dyn_function=cache.get("dyn"))
+                     tol=tol, dyn_function=cache.get("dyn"))
         if progress is not None:
             print(f"dense check: worst violation {ver.max_violation:.3g} "
                   f"({', '.join(f'{k} {v:.2g}' for k, v in ver.families.items() if v > 0) or 'none'})",
                   file=progress, flush=True)
         if (not refine.get("enabled", True) or not out.converged
-                or ver.max_violation <= float(refine.get("tolerance", 0.01))
+                or ver.max_violation <= tol
                 or rounds >= int(refine.get("max_rounds", 3))):
             break
-        extra = sorted({round(s, 9) for pts in ver.worst_points.values() for s in pts})
-        new = np.setdiff1d(np.round(extra, 9), np.round(s_con, 9))
-        # closure rows come with every constraint point: never ask for more equalities than
-        # there are variables (IPOPT refuses: Not_Enough_Degrees_Of_Freedom)
-        per_point = 6 * len(problem.setup.extra_contacts)
-        if per_point:
-            budget = (problem.layout.n_x - 1) // per_point - len(s_con)
-            if budget < new.size:
-                new = new[np.linspace(0, new.size - 1, max(budget, 0)).astype(int)] if budget > 0 \
-                    else new[:0]
-        if new.size == 0:
+        # the dense points violating a family go to the per-point terms of that family that are
+        # violated themselves (verify records points per family, worst values per term); `at:`
+        # terms hold at their instants already, closure is no limit (never in worst_points)
+        new = {}
+        for b in problem.terms.blocks:
+            if b.at is not None or ver.terms.get(b.name, 0.0) <= tol:
+                continue
+            pts = np.setdiff1d(np.round(ver.worst_points.get(b.family, []), 9), np.round(s_con, 9))
+            pts = np.setdiff1d(pts, np.round(extra.get(b.name, []), 9))
+            if pts.size:
+                new[b.name] = pts
+        if not new:
             break
-        previous = (out, ver, s_con)
-        s_con = np.union1d(s_con, new)
+        if progress is not None:
+            print(f"refinement round {rounds + 1}: "
+                  + ", ".join(f"{k} +{len(v)} points" for k, v in new.items()),
+                  file=progress, flush=True)
+        previous = (out, ver, extra)
+        extra = {**extra, **{k: np.union1d(extra.get(k, []), v) for k, v in new.items()}}
         rounds += 1
     out.iterations, out.solve_seconds = total_iter, total_time
     return out, ver, rounds, s_con

@@ -43,6 +43,7 @@ class SolveOutcome:
     max_violation_points: float = 0.0
     lam_x: np.ndarray | None = None           # bound multipliers (for warm starts)
     g_keys: list | None = None                # Transcription.row_keys() of lam_g's rows
+    extra_points: dict | None = None          # refinement points per term the solve used
 
     @property
     def converged(self) -> bool:
@@ -153,14 +154,17 @@ WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1
 def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = None,
           c_r: float | None = None, options: dict | None = None, cache: dict | None = None,
           progress=None, time_limit: float | None = None, label: str = "",
-          warm: SolveOutcome | None = None) -> SolveOutcome:
+          warm: SolveOutcome | None = None, extra_points: dict | None = None) -> SolveOutcome:
     """One IPOPT solve on the given constraint points. `options` is the study's `solver` section
     (plus, for programmatic callers, `threads`: per-point evaluation threads, default
     `default_threads()`).
 
     `warm`: a previous outcome of the same problem (e.g. before constraint points were added or
     c_r changed): IPOPT starts from its x and multipliers (`WARM_START_OPTIONS`, overridable in
-    `options["options"]`); `x0` defaults to its x."""
+    `options["options"]`); `x0` defaults to its x.
+
+    `extra_points`: refinement points per constraint term (term name -> s values), where that term
+    only holds in addition to `s_con` (`Transcription`)."""
     opts = {"hessian": "gauss-newton", "tol": 1e-6, "max_iter": 500, "linear_solver": "mumps",
             "print_level": 0, "compile": False, "options": {}, "threads": None}
     opts.update(options or {})
@@ -168,7 +172,7 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     hessian = opts["hessian"]
     threads = int(opts["threads"] or default_threads())
     tr = Transcription(problem, s_con, hessian=hessian, compile=bool(opts["compile"]), cache=cache,
-                       threads=threads)
+                       threads=threads, extra_points=extra_points)
     ipopt = {"tol": float(opts["tol"]), "max_iter": int(opts["max_iter"]),
              "linear_solver": opts["linear_solver"], "print_level": int(opts["print_level"]),
              "sb": "yes", **IPOPT_DEFAULTS}
@@ -210,4 +214,5 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         iterations=int(stats.get("iter_count", 0)), solve_seconds=elapsed, build_seconds=build,
         criterion=float(res["f"]), x=x, lam_g=np.array(res["lam_g"]).ravel(),
         solution=solution_from_x(problem, x, tr.s_con), timing=timing, max_violation_points=viol,
-        lam_x=np.array(res["lam_x"]).ravel(), g_keys=tr.row_keys())
+        lam_x=np.array(res["lam_x"]).ravel(), g_keys=tr.row_keys(),
+        extra_points={k: v.copy() for k, v in tr.extra_points.items()})

@@ -31,7 +31,10 @@ _KEY = 1e-9
 
 @dataclass
 class Group:
-    """Points sharing one per-point function. `rows` lists (block, offset, size) within g_k."""
+    """Points sharing one per-point function. `rows` lists (block, offset, size) within g_k.
+
+    `extra`: sorted names of the per-point blocks evaluated here only because these are refinement
+    points of theirs (empty at constraint points, where every per-point block holds)."""
 
     s: np.ndarray
     w: np.ndarray
@@ -39,8 +42,14 @@ class Group:
     instant: float | None
     blocks: list
     endpoints: list
+    extra: tuple = ()
     n_g: int = 0
     rows: list = field(default_factory=list)
+
+    @property
+    def signature(self) -> tuple:
+        """What is evaluated at the group's points: the key of its per-point Functions."""
+        return (self.con, self.instant, self.extra)
 
 
 def _sparse_sum(rows, cols, vals, shape) -> ca.DM:
@@ -61,33 +70,55 @@ def trapezoid_weights(n: int) -> np.ndarray:
     return w
 
 
-def make_groups(problem: MotionProblem, s_int: np.ndarray, s_con: np.ndarray) -> list[Group]:
+def _point_key(s) -> float:
+    """Points closer than 1e-9 in s are one point."""
+    return round(float(s) / _KEY) * _KEY
+
+
+def make_groups(problem: MotionProblem, s_int: np.ndarray, s_con: np.ndarray,
+                extra_points: dict | None = None) -> list[Group]:
+    """Groups of the points of the integration grid, the constraint grid, the `at:` instants and
+    the refinement points. Per-point blocks (`at` None) hold at every constraint point; a block
+    named in `extra_points` (block name -> s values) also holds at its own points, without the
+    other blocks. A group's signature is (constraint point, instant, extra block names)."""
     terms = problem.terms
     instants = sorted({a for b in terms.blocks if b.at for a in b.at} | {e.s for e in terms.endpoints})
     w_int = trapezoid_weights(len(s_int))
     points: dict[float, dict] = {}
+    key = _point_key
 
-    def key(s):
-        return round(float(s) / _KEY) * _KEY
+    def point(s):
+        return points.setdefault(key(s), {"s": float(s), "w": 0.0, "con": False, "inst": None,
+                                          "extra": set()})
 
     for s, w in zip(s_int, w_int):
-        points.setdefault(key(s), {"s": float(s), "w": 0.0, "con": False, "inst": None})["w"] += w
+        point(s)["w"] += w
     for s in s_con:
-        points.setdefault(key(s), {"s": float(s), "w": 0.0, "con": False, "inst": None})["con"] = True
+        point(s)["con"] = True
     for s in instants:
-        points.setdefault(key(s), {"s": float(s), "w": 0.0, "con": False, "inst": None})["inst"] = float(s)
+        point(s)["inst"] = float(s)
+    per_point = [b.name for b in terms.blocks if b.at is None]
+    for name, pts in (extra_points or {}).items():
+        if name not in per_point:
+            raise ValueError(f"refinement points for '{name}': not a constraint term evaluated at "
+                             f"every constraint point (those are: {', '.join(per_point) or 'none'})")
+        pts = np.atleast_1d(np.asarray(pts, float))
+        if pts.size and (pts.min() < -_KEY or pts.max() > 1.0 + _KEY):
+            raise ValueError(f"refinement points for '{name}' outside [0, 1]")
+        for s in pts:
+            point(min(max(float(s), 0.0), 1.0))["extra"].add(name)
     by_sig: dict = {}
     for p in sorted(points.values(), key=lambda p: p["s"]):
-        sig = (p["con"], None if p["inst"] is None else key(p["inst"]))
+        extra = () if p["con"] else tuple(sorted(p["extra"]))
+        sig = (p["con"], None if p["inst"] is None else key(p["inst"]), extra)
         by_sig.setdefault(sig, []).append(p)
     groups = []
-    for (con, inst), pts in by_sig.items():
-        # every_point blocks (closure of extra contacts) hold at every point of every grid
-        blocks = [b for b in terms.blocks if b.every_point or (con and b.at is None)
+    for (con, inst, extra), pts in by_sig.items():
+        blocks = [b for b in terms.blocks if (b.at is None and (con or b.name in extra))
                   or (inst is not None and b.at and any(abs(a - inst) < _KEY for a in b.at))]
         endpoints = [e for e in terms.endpoints if inst is not None and abs(e.s - inst) < _KEY]
         g = Group(s=np.array([p["s"] for p in pts]), w=np.array([p["w"] for p in pts]), con=con,
-                  instant=inst, blocks=blocks, endpoints=endpoints)
+                  instant=inst, blocks=blocks, endpoints=endpoints, extra=extra)
         off = 0
         for b in blocks:
             g.rows.append((b, off, len(b.lb)))
@@ -129,12 +160,18 @@ def _sparsity_text(sp: ca.Sparsity) -> str:
 def _tag(group: Group) -> str:
     """Stable Function name part of a group signature."""
     at = "" if group.instant is None else "_at_" + f"{group.instant:.9f}".rstrip("0").rstrip(".").replace(".", "_")
-    return ("con" if group.con else "int") + at
+    # refinement points of some blocks: a digest of their names (term names need not be C names)
+    ref = "_ref_" + content_hash(*group.extra, length=10) if group.extra else ""
+    return ("con" if group.con else "int") + at + ref
 
 
 class Transcription:
     """The NLP of one problem on given constraint points; rebuilt cheaply when points are added
     (per-point functions are cached in `cache` by signature and compiled once per content).
+
+    s_con: the constraint grid, where every per-point block holds. extra_points: optional
+    refinement points per block (block name -> s values): that block only also holds there
+    (points already on s_con are dropped; what is left is `self.extra_points`).
 
     Per point k, z_k = A_k x + b_k only involves the degree+1 spline coefficients whose basis
     functions are non-zero at s_k ("local" coefficients: degree+1 per joint and per wrench
@@ -149,7 +186,7 @@ class Transcription:
 
     def __init__(self, problem: MotionProblem, s_con: np.ndarray, *, hessian: str = "gauss-newton",
                  compile: bool = False, n_int: int | None = None, cache: dict | None = None,
-                 threads: int = 1):
+                 threads: int = 1, extra_points: dict | None = None):
         if hessian not in HESSIANS:
             raise ValueError(f"unknown Hessian mode '{hessian}' (known: {', '.join(HESSIANS)})")
         disc = problem.config["discretization"]
@@ -159,7 +196,13 @@ class Transcription:
         self.threads = max(1, int(threads))
         self.s_int = np.linspace(0.0, 1.0, int(n_int or disc["integration_points"]))
         self.s_con = np.unique(np.asarray(s_con, float))
-        self.groups = make_groups(problem, self.s_int, self.s_con)
+        on_grid = {_point_key(s) for s in self.s_con}
+        self.extra_points = {}
+        for name, pts in (extra_points or {}).items():
+            pts = np.unique(np.atleast_1d(np.asarray(pts, float)))
+            self.extra_points[name] = np.array([s for s in pts if _point_key(s) not in on_grid])
+        self.groups = make_groups(problem, self.s_int, self.s_con, self.extra_points)
+        self.extra_points = {k: v for k, v in self.extra_points.items() if v.size}
         self.cache = cache if cache is not None else {}
         self.layout = problem.layout
         self.timing = {"symbolic": 0.0, "compile": 0.0, "libraries_built": 0}
@@ -313,7 +356,7 @@ class Transcription:
         - mo_<tag>_jac (z, y, jy, p, w, basis) -> (g, d g / d local) given Jy = d y / d z,
         - mo_<tag>_hess (z, y, p, w, lam, sigma) -> (Phi_yy, Phi_yz, Phi_zz, mu) on the union
           sparsities, mu = d Phi / d y."""
-        key = self._key("group", grp.con, grp.instant)
+        key = self._key("group", *grp.signature)
         if key in self.cache:
             return
         tag = "mo_" + _tag(grp)
@@ -547,7 +590,7 @@ class Transcription:
             A, b, n_z = self.point_map(grp.s)
             Z = ca.reshape(ca.mtimes(A, x) + b, n_z, N)
             Y = self._mapped(dyn, N, heavy=False)(Z)
-            outer = self._fn("group", grp.con, grp.instant)["mo_" + _tag(grp)]
+            outer = self._fn("group", *grp.signature)["mo_" + _tag(grp)]
             OBJ, G = self._mapped(outer, N, heavy=False)(Z, Y, ca.repmat(p, 1, N), ca.DM(grp.w).T)
             f = f + ca.sum2(OBJ)
             if grp.n_g:
@@ -579,7 +622,7 @@ class Transcription:
         f, grad = 0, self._time_gradient()
         for grp, A, b, n_z, Z, Y, starts, basis in self.maps:
             N = len(grp.s)
-            fg = self._fn("group", grp.con, grp.instant)["mo_" + _tag(grp) + "_grad"]
+            fg = self._fn("group", *grp.signature)["mo_" + _tag(grp) + "_grad"]
             OBJ, GL = self._mapped(fg, N, heavy=False)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, basis)
             f = f + ca.sum2(OBJ)
             grad = grad + ca.mtimes(self._scatter(starts).T, ca.vec(GL))
@@ -601,7 +644,7 @@ class Transcription:
             if not grp.n_g:
                 continue
             N = len(grp.s)
-            fj = self._fn("group", grp.con, grp.instant)["mo_" + _tag(grp) + "_jac"]
+            fj = self._fn("group", *grp.signature)["mo_" + _tag(grp) + "_jac"]
             point = self._point_jacobian(grp, fj, jac_dyn, out_y)
             G, JL = self._mapped(point, N)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, basis)
             g_parts.append(ca.vec(G))
@@ -612,7 +655,7 @@ class Transcription:
         return ca.Function("nlp_jac_g", [x, p], [g, J], ["x", "p"], ["g", "jac_g_x"])
 
     def _point_jacobian(self, grp, fj, jac_dyn, out_y):
-        key = self._key("point_jac", grp.con, grp.instant)
+        key = self._key("point_jac", *grp.signature)
         if key not in self.cache:
             dyn = self._fn("dyn")["mo_dyn"]
             z = ca.MX.sym("z", dyn.size1_in(0))
@@ -669,11 +712,11 @@ class Transcription:
     def _point_hessian(self, grp: Group):
         """(z, p, w, lam, sigma, basis) -> M_k: chain rule through y = dyn(z), exact or GN."""
         curv_here = self.hessian == "exact" or (self.hessian == "exact-constraints" and grp.n_g > 0)
-        key = self._key("point_hess", self.hessian, grp.con, grp.instant)
+        key = self._key("point_hess", self.hessian, *grp.signature)
         if key not in self.cache:
             fns = self._fn("dyn")
             dyn, jac_dyn = fns["mo_dyn"], fns["jac_mo_dyn"]
-            hf = self._fn("group", grp.con, grp.instant)["mo_" + _tag(grp) + "_hess"]
+            hf = self._fn("group", *grp.signature)["mo_" + _tag(grp) + "_hess"]
             curv = self._curvature_needed()
             local = self._fn("local", curv)["mo_hess_local" if curv else "mo_hess_local_gn"]
             z = ca.MX.sym("z", dyn.size1_in(0))
@@ -695,7 +738,8 @@ class Transcription:
     def row_keys(self) -> list:
         """One hashable key per row of g: (term name, s or None, row within the term): rows of
         another transcription of the same problem with the same key are the same constraint (to
-        carry multipliers over when constraint points are added)."""
+        carry multipliers over when constraint or refinement points are added; a block's row at s
+        has the same key whether s is a constraint point or one of the block's refinement points)."""
         keys = [None] * self.g.numel()
         for label, grp, sl in self.g_index:
             if grp is None:
