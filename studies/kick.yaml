@@ -48,7 +48,7 @@ constraints:
      normal: [0, 1, 0], point: [0, -0.22, 0]}
 solver:
   hessian: exact
-  compile: false
+  compile: true           # C code of the per-point functions, built once per machine (cache)
   max_iter: 1000
   time_limit: 1800
 post:

@@ -28,10 +28,9 @@ motion:
   extra_masses:
     - {frame: gripper_left_base_link, mass: 4.0}
     - {frame: gripper_right_base_link, mass: 4.0}
-  fixed_joints:           # sagittal plane: hip yaw and roll, ankle roll, torso yaw, head
-    leg_left_1_joint: initial
-    leg_left_2_joint: initial
-    leg_left_6_joint: initial
+  # sagittal plane: hip yaw and roll, ankle roll of the support leg, torso yaw, head (the left
+  # leg follows from the base by closed-form IK, so its lateral joints stay put by symmetry)
+  fixed_joints:
     leg_right_1_joint: initial
     leg_right_2_joint: initial
     leg_right_6_joint: initial
@@ -58,7 +57,7 @@ constraints:
   - {type: contact_stability}
 solver:
   hessian: exact
-  compile: false
+  compile: true           # C code of the per-point functions, built once per machine (cache)
   max_iter: 1000
   time_limit: 3600
 post:

@@ -59,6 +59,55 @@ def support_base_state(robot: RobotModel, frame_id: int, oMf, qj, vj, aj):
     return q, v, a
 
 
+def close_legs(robot: RobotModel, setup, qj, vj, aj, *, tol: float = 1e-12, max_iter: int = 50):
+    """Joint (q, qd, qdd) with each closing leg of `setup.closed_legs` solved by Pinocchio: Newton
+    iterations on the foot placement (log6 error, local frame) from the given values, then
+    J_c qd_c = -J_rest v and J_c qdd_c = -(spatial foot acceleration with qdd_c = 0) so the foot
+    has zero twist and zero acceleration. The numeric twin of the closed-form IK the optimizer uses
+    (`motionopt.dynamics.leg_ik`): the dense check compares the two."""
+    import pinocchio as pin
+
+    if not setup.closed_legs:
+        return qj, vj, aj
+    model = robot.model
+    data = model.createData()
+    qj, vj, aj = (np.array(x, float).copy() for x in (qj, vj, aj))
+    fid_s = robot.contacts[setup.support].frame_id
+    for contact, chain in setup.closed_legs:
+        fid = robot.contacts[contact].frame_id
+        target = setup.contact_placements[contact]
+        dofs = list(chain.dofs)
+        vcols = robot.v_index[dofs]
+        q, _, _ = support_base_state(robot, fid_s, setup.support_placement, qj, vj, aj)
+        for _ in range(max_iter):
+            pin.framesForwardKinematics(model, data, q)
+            err_M = target.actInv(data.oMf[fid])
+            err = pin.log6(err_M).vector
+            if np.max(np.abs(err)) < tol:
+                break
+            J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)[:, vcols]
+            q[robot.q_index[dofs]] -= np.linalg.solve(pin.Jlog6(err_M) @ J, err)
+        else:
+            from .errors import UserError
+
+            raise UserError(f"the leg closing contact '{contact}' cannot reach it "
+                            f"(placement error {np.max(np.abs(err)):.2g} after {max_iter} iterations)")
+        qj[dofs] = q[robot.q_index[dofs]]
+        vj[dofs] = 0.0
+        aj[dofs] = 0.0
+        q, v, a = support_base_state(robot, fid_s, setup.support_placement, qj, vj, aj)
+        pin.computeJointJacobians(model, data, q)
+        pin.framesForwardKinematics(model, data, q)
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL)
+        Jc = J[:, vcols]
+        v[vcols] = -np.linalg.solve(Jc, J @ v)
+        pin.forwardKinematics(model, data, q, v, a)
+        drift = pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector
+        vj[dofs] = v[vcols]
+        aj[dofs] = -np.linalg.solve(Jc, drift)
+    return qj, vj, aj
+
+
 def contact_fext(robot: RobotModel, data, wrenches: dict[str, np.ndarray]):
     """Pinocchio per-joint external forces from contact wrenches given in their contact frames."""
     import pinocchio as pin

@@ -133,6 +133,11 @@ def sample_reference(problem, sol, rate: float, meta: dict | None = None):
     t = np.linspace(0.0, sol.T, n + 1)
     q, qd, qdd = sol.joints(t)
     setup = problem.setup
+    if setup.closed_legs:
+        from .numeric import close_legs
+
+        for k in range(len(t)):
+            q[k], qd[k], qdd[k] = close_legs(problem.robot, setup, q[k], qd[k], qdd[k])
     others = sol.wrenches(t)
     info = {"support": setup.support, "others": list(setup.extra_contacts), "rate": rate,
             "friction": setup.friction, "c_r": setup.c_r if setup.friction else None, **(meta or {})}

@@ -79,6 +79,10 @@ def solve_posture(config: dict, name: str, progress=None):
     ver = verify(problem, out.solution, dense_factor=1)
     robot = problem.robot
     q = out.solution.joints(np.array([0.0]))[0][0]
+    if problem.setup.closed_legs:
+        from .numeric import close_legs
+
+        q = close_legs(robot, problem.setup, q, 0 * q, 0 * q)[0]
     q = np.clip(q, robot.lower, robot.upper)  # IPOPT may relax bounds by ~1e-8
     joints = {j: float(v) for j, v in zip(robot.joint_names, q)}
     spec = {"from": config["postures"][name]["from"], "joints": joints}

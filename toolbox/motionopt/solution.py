@@ -20,7 +20,9 @@ from .spline import BSpline
 class Solution:
     """Joint splines C (n_coef, n_joints) of `degree` on s in [0, 1], final time T [s], and the
     B-spline wrenches of extra contacts (contact -> (n_coef, 6), contact frame). x is the raw NLP
-    vector (warm starts); s_con the constraint points the solve used."""
+    vector (warm starts); s_con the constraint points the solve used. closed_joints: joints of legs
+    closing a contact (closed-form IK from the others): their coefficients are placeholders and
+    `motionopt.numeric.close_legs` (or reference.npz, which has them) gives their motion."""
 
     joint_names: tuple[str, ...]
     degree: int
@@ -29,6 +31,7 @@ class Solution:
     wrench_coefficients: dict[str, np.ndarray] = field(default_factory=dict)
     x: np.ndarray | None = None
     s_con: np.ndarray | None = None
+    closed_joints: tuple[str, ...] = ()
 
     @property
     def spline(self) -> BSpline:
@@ -59,6 +62,8 @@ class Solution:
             payload["x"] = self.x
         if self.s_con is not None:
             payload["s_con"] = self.s_con
+        if self.closed_joints:
+            payload["closed"] = np.frombuffer(json.dumps(list(self.closed_joints)).encode(), np.uint8)
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as fh:
                 np.savez(fh, **payload)
@@ -79,4 +84,6 @@ class Solution:
         return cls(joint_names=names, degree=int(d["degree"]), coefficients=np.array(d["coefficients"]),
                    T=float(d["T"]), wrench_coefficients=wrenches,
                    x=np.array(d["x"]) if "x" in d.files else None,
-                   s_con=np.array(d["s_con"]) if "s_con" in d.files else None)
+                   s_con=np.array(d["s_con"]) if "s_con" in d.files else None,
+                   closed_joints=tuple(json.loads(bytes(d["closed"]).decode())) if "closed" in d.files
+                   else ())

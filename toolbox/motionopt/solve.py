@@ -115,7 +115,8 @@ def solution_from_x(problem: MotionProblem, x: np.ndarray, s_con: np.ndarray) ->
     T = float(x[lay.time_index]) if lay.free_time else problem.duration
     return Solution(joint_names=problem.robot.joint_names, degree=problem.spline.degree,
                     coefficients=lay.joint_coefficients(x), T=T,
-                    wrench_coefficients=lay.wrench_coefficients(x), x=np.array(x), s_con=np.array(s_con))
+                    wrench_coefficients=lay.wrench_coefficients(x), x=np.array(x), s_con=np.array(s_con),
+                    closed_joints=tuple(problem.robot.joint_names[d] for d in problem.setup.driven_dofs))
 
 
 def default_threads() -> int:

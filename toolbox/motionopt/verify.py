@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .numeric import friction_torque, support_base_state, support_wrench
+from .numeric import close_legs, friction_torque, support_base_state, support_wrench
 from .problem.build import MotionProblem
 from .solution import Solution
 
@@ -29,6 +29,7 @@ class PointNumeric:
         setup, robot = problem.setup, problem.robot
         self.robot, self.setup = robot, setup
         q, qd, qdd = (a[0] for a in sol.joints(np.array([t])))
+        q, qd, qdd = close_legs(robot, setup, q, qd, qdd)
         self.q, self.qd, self.qdd, self.T = q, qd, qdd, sol.T
         self.q_s, self.q_ss = qd * sol.T, qdd * sol.T ** 2
         self.w = {c: v[0] for c, v in sol.wrenches(np.array([t])).items()}

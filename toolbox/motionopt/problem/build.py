@@ -194,9 +194,11 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
         j = joint_of(name, ("motion", "fixed_joints", name))
         fixed[j] = float(q_init[robot.q_index[j]] if value == "initial" else value)
 
+    extra = tuple(contacts[1:] if robot.floating_base else contacts)
+    closed_legs = _closed_legs(robot, extra, motion.get("closure", "auto"), fixed)
     friction = config.get("friction") or {}
     setup = MotionSetup(robot=robot, support=contacts[0] if (contacts and robot.floating_base) else None,
-                        extra_contacts=tuple(contacts[1:] if robot.floating_base else contacts),
+                        extra_contacts=extra, closed_legs=closed_legs,
                         support_placement=placements.get(contacts[0]) if contacts else None,
                         contact_placements=placements, friction=bool(friction.get("enabled", True)),
                         c_r=float(friction.get("c_r", 100.0)),
@@ -216,6 +218,7 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
         free_time=bool(motion.get("free_time", False)),
         rest_order=int(motion.get("rest_order", 2)),
         wrench_scale=setup.wrench_scale,
+        driven={d: float(q_init[robot.q_index[d]]) for d in setup.driven_dofs},
     )
 
     ctx = _Context(robot, setup, bool(disc.get("convex_hull_limits", True)), q_init, q_final)
@@ -249,6 +252,39 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
                          layout=layout, terms=terms, initial_q=q_init, final_q=q_final,
                          duration=float(motion["duration"]), free_time=layout.free_time,
                          duration_bounds=bounds, joint_bounds=(lo, hi))
+
+
+def _closed_legs(robot: RobotModel, extra: tuple[str, ...], mode: str, fixed: dict) -> tuple:
+    """(contact, LegChain) for the extra contacts whose leg joints are computed in closed form.
+
+    mode "ik" requires it for every extra contact (FieldError naming the reason otherwise),
+    "auto" uses it where the leg geometry allows, "equality" never (closure equalities instead)."""
+    if mode == "equality" or not robot.floating_base:
+        if mode == "ik" and extra:
+            raise FieldError(("motion", "closure"), "closed-form closure needs a floating base")
+        return ()
+    from ..dynamics.leg_ik import leg_chain
+    from .point import tree_of
+
+    tree = tree_of(robot)
+    out, used = [], set()
+    for c in extra:
+        try:
+            chain = leg_chain(tree, robot.contacts[c].frame_id)
+            if used.intersection(chain.dofs):
+                raise ValueError("its leg joints close another contact")
+        except ValueError as exc:
+            if mode == "ik":
+                raise FieldError(("motion", "closure"), f"contact '{c}': {exc}") from None
+            continue
+        clash = [robot.joint_names[d] for d in chain.dofs if d in fixed]
+        if clash:
+            raise FieldError(("motion", "fixed_joints", clash[0]),
+                             f"joint '{clash[0]}' closes contact '{c}' (its leg follows from the "
+                             "base); do not fix it, or set motion.closure: equality")
+        used.update(chain.dofs)
+        out.append((c, chain))
+    return tuple(out)
 
 
 def _unknown(kind, registry, what) -> str:

@@ -86,13 +86,17 @@ def build_layout(
     free_time: bool = False,
     rest_order: int = 2,
     wrench_scale: float = 1.0,
+    driven: dict[int, float] | None = None,
 ) -> Layout:
     """Tie and fix coefficients.
 
     initial: joint values held fixed at s = 0, or None when the initial posture is optimised.
     final: joint values held at s = 1, "initial" to end where it started, or None (free).
     fixed: joint index -> value held for the whole motion.
+    driven: joint index -> placeholder value: joints computed from the others (a leg closing a
+    contact), so no coefficient of theirs is a variable and no posture or rest tie applies.
     """
+    driven = dict(driven or {})
     n_j = len(joint_names)
     n_tie = min(degree, rest_order) + 1
     # Union-find over entries (i, j) -> representative; constants stored per representative.
@@ -111,6 +115,8 @@ def build_layout(
 
     idx = lambda i, j: i * n_j + j  # noqa: E731
     for j in range(n_j):
+        if j in driven:
+            continue
         if rest_start:
             for i in range(1, n_tie):
                 tie(idx(0, j), idx(i, j))
@@ -128,6 +134,10 @@ def build_layout(
         const[r] = float(value)
 
     for j in range(n_j):
+        if j in driven:
+            for i in range(n_coef):
+                fix(idx(i, j), driven[j])
+            continue
         if initial is not None:
             fix(idx(0, j), initial[j])
         if final is not None and not isinstance(final, str):

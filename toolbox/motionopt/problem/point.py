@@ -62,6 +62,33 @@ class PointSymbols:
         self.split = split_dynamics
         n_y = n + (6 if self.floating else 0)
         self.y = ca.SX.sym("y", n_y) if split_dynamics else None
+        if setup.closed_legs:
+            # z keeps the splines of every joint; a closing leg's entries are placeholders and
+            # q, q_s, q_ss below are the joints with that leg computed from the others
+            self.q, self.q_s, self.q_ss = self._close_legs(self.q, self.q_s, self.q_ss)
+
+    def _close_legs(self, q, q_s, q_ss):
+        """Joints with each closing leg from its closed-form IK (base from the support foot) and
+        its s-derivatives by the chain rule: q_c = ik(q), q_c,s = J q_s, q_c,ss = J q_ss + J_s q_s."""
+        from ..dynamics.leg_ik import leg_angles, parent_placement
+
+        setup, tree = self.setup, self.tree
+        fid = self.robot.contacts[setup.support].frame_id
+        Rb, pb = dyn.frame_in_base(tree, fid, q)
+        R0, p0 = ca.DM(setup.support_placement.rotation), ca.DM(setup.support_placement.translation)
+        base_R = ca.mtimes(R0, Rb.T)
+        base = (base_R, p0 - ca.mtimes(base_R, pb))
+        entries = [[q[i] for i in range(self.n)], [q_s[i] for i in range(self.n)],
+                   [q_ss[i] for i in range(self.n)]]
+        for contact, chain in setup.closed_legs:
+            target = setup.contact_placements[contact]
+            Rp, pp = parent_placement(tree, chain, base, q)
+            ang = leg_angles(chain, Rp, pp, ca.DM(target.rotation), ca.DM(target.translation))
+            ang_s = ca.jtimes(ang, q, q_s)
+            ang_ss = ca.jtimes(ang_s, ca.vertcat(q, q_s), ca.vertcat(q_s, q_ss))
+            for k, d in enumerate(chain.dofs):
+                entries[0][d], entries[1][d], entries[2][d] = ang[k], ang_s[k], ang_ss[k]
+        return tuple(ca.vertcat(*e) for e in entries)
 
     # ---- layout of z -------------------------------------------------------------------------
     @property

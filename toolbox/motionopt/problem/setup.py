@@ -17,8 +17,9 @@ from ..model.robot import RobotModel
 @dataclass(frozen=True)
 class MotionSetup:
     """robot: the (mass-augmented) RobotModel. support: the contact the base follows from (None for
-    a fixed base). extra_contacts: further contacts fixed to the ground, with B-spline wrenches and
-    closure constraints. support_placement / contact_placements: their fixed world placements
+    a fixed base). extra_contacts: further contacts fixed to the ground, with B-spline wrenches,
+    held by closure equalities or, when in `closed_legs`, by computing their leg's joints (closed-form
+    IK from the base: exact between points too). support_placement / contact_placements: their fixed world placements
     (pinocchio.SE3). friction / c_r: joint friction of eq. 4. wrench_scale: the decision variables of
     extra-contact wrenches are wrench / wrench_scale, so they are O(1) like the joint angles."""
 
@@ -30,6 +31,16 @@ class MotionSetup:
     friction: bool
     c_r: float
     wrench_scale: float = 1.0  # N: extra-contact wrench variables are in units of the robot's weight
+    closed_legs: tuple = ()    # (contact, dynamics.leg_ik.LegChain): extra contacts closed by leg IK
+
+    @property
+    def driven_dofs(self) -> tuple[int, ...]:
+        """Joint indices computed from the others (closing legs), not free splines."""
+        return tuple(d for _, chain in self.closed_legs for d in chain.dofs)
+
+    @property
+    def closed_contacts(self) -> tuple[str, ...]:
+        return tuple(c for c, _ in self.closed_legs)
 
     @property
     def contacts(self) -> tuple[str, ...]:

@@ -198,10 +198,20 @@ def _joint_limits(spec, ctx, path, terms):
     limit = np.where(limit > 0, limit, 1.0)
     if ctx.convex_hull:
         terms.coefficient_bounds.append(CoefficientBounds(_name(spec), "joint_limits", 0, lo, hi))
+        _driven_rows(ctx, terms, _name(spec), "joint_limits", lambda pt: pt.q, lo, hi, limit)
     else:
         terms.blocks.append(Block(_name(spec), "joint_limits", lambda pt: pt.q, lo, hi, limit,
                                   labels=robot.joint_names))
     ctx.joint_bounds = (lo, hi)
+
+
+def _driven_rows(ctx, terms, name, family, expr, lo, hi, limit):
+    """Point rows for the joints a closing leg computes (no coefficients of theirs to bound)."""
+    dofs = list(ctx.setup.driven_dofs)
+    if dofs:
+        terms.blocks.append(Block(f"{name}:closing_legs", family, lambda pt: expr(pt)[dofs],
+                                  lo[dofs], hi[dofs], limit[dofs],
+                                  labels=tuple(ctx.robot.joint_names[d] for d in dofs)))
 
 
 @constraint("speed_limits")
@@ -209,6 +219,7 @@ def _speed_limits(spec, ctx, path, terms):
     qd_max = ctx.robot.actuators.qd_max * float(spec.get("scale", 1.0))
     if ctx.convex_hull:
         terms.coefficient_bounds.append(CoefficientBounds(_name(spec), "speed_limits", 1, -qd_max, qd_max))
+        _driven_rows(ctx, terms, _name(spec), "speed_limits", lambda pt: pt.qd, -qd_max, qd_max, qd_max)
     else:
         terms.blocks.append(Block(_name(spec), "speed_limits", lambda pt: pt.qd, -qd_max, qd_max,
                                   qd_max, labels=ctx.robot.joint_names))
@@ -376,6 +387,8 @@ def _com_over_support(spec, ctx, path, terms):
 def closure_blocks(ctx, terms: Terms):
     """Extra contacts stay where they are: position and orientation equalities at every point."""
     for cname in ctx.setup.extra_contacts:
+        if cname in ctx.setup.closed_contacts:
+            continue  # its leg's joints are computed to hold it: nothing to constrain
         fid = ctx.robot.contacts[cname].frame_id
         M0 = ctx.setup.contact_placements[cname]
 

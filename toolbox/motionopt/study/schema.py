@@ -181,6 +181,10 @@ class Motion(Model):
     rest_order: Annotated[Int, Field(ge=1, le=2)] = 2   # 1: zero velocity; 2: zero velocity and acceleration
     extra_masses: tuple[ExtraMass, ...] = ()
     fixed_joints: Map(FixedValue) = Field(default_factory=lambda: FrozenDict())
+    # how further contacts stay on the ground: "ik" computes the closing leg's joints in closed
+    # form from the base (exact everywhere, no equality rows), "equality" adds closure equalities
+    # at the constraint points, "auto" uses ik where the leg's geometry allows it
+    closure: Literal["auto", "ik", "equality"] = "auto"
 
     @model_validator(mode="after")
     def _check(self):
