@@ -193,6 +193,7 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
             "contact_drift_rotation": ver.contact_drift_rotation,
             "dynamics_residual": ver.dynamics_residual,
             "refinement_rounds": rounds,
+            "refinement_points": {k: len(v) for k, v in (outcome.extra_points or {}).items()},
             "constraint_points": len(s_con),
             "dense_points": ver.n_dense,
             "warm_start": str(warm_start) if warm_x is not None else None,

@@ -135,7 +135,10 @@ def default_threads() -> int:
 # Measured (docs/performance.md, Solve): on the Talos kick and lift the monotone barrier update
 # needs about as many iterations as 'adaptive' but half the factorizations (fewer inertia
 # corrections at very small mu), so IPOPT's own time halves. A study's solver.options override it.
-IPOPT_DEFAULTS = {"mu_strategy": "monotone"}
+# mumps_mem_percent: IPOPT asks MUMPS for 10x its workspace estimate by default; on these small,
+# dense KKT systems zeroing that memory at every factorization cost ~20% of IPOPT's time (system
+# time); IPOPT enlarges the workspace itself when MUMPS reports it is short.
+IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mumps_mem_percent": 10}
 
 
 def _warm_multipliers(tr: Transcription, warm: SolveOutcome) -> tuple[np.ndarray, np.ndarray]:
