@@ -32,7 +32,7 @@ constraints:
     overrides:
       leg_right_4_joint: [0.349, null]     # support knee >= 20 deg
   - {type: speed_limits}
-  - {type: voltage_limits}
+  - {type: voltage_limits, scale: 0.99}   # 1% margin: the dense check allows 1% between points
   - {type: torque_limits}
   - {type: contact_stability}
   - {type: body_position, name: kick_foot_stance, frame: left_sole_link, at: [0.0, 1.0], position: initial}

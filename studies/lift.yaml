@@ -52,7 +52,7 @@ criteria:
 constraints:
   - {type: joint_limits}
   - {type: speed_limits}
-  - {type: voltage_limits}
+  - {type: voltage_limits, scale: 0.99}   # 1% margin: the dense check allows 1% between points
   - {type: torque_limits}
   - {type: contact_stability}
 solver:

@@ -28,7 +28,7 @@ criteria:
 constraints:
   - {type: joint_limits}
   - {type: speed_limits}
-  - {type: voltage_limits}
+  - {type: voltage_limits, scale: 0.99}   # 1% margin: the dense check allows 1% between points
   - {type: torque_limits}
   - {type: contact_stability}
   - {type: body_velocity, name: release_speed, frame: gripper_right_base_link, direction: [1, 0, 0],

@@ -53,7 +53,8 @@ def test_defaults_are_filled_and_the_input_is_not_written():
     assert resolved["discretization"] == {"degree": 3, "coefficients": 9, "integration_points": 61,
                                           "constraint_points": 13, "dense_factor": 10,
                                           "convex_hull_limits": True,
-                                          "refinement": {"enabled": True, "tolerance": 0.01, "max_rounds": 3}}
+                                          "refinement": {"enabled": True, "tolerance": 0.01, "max_rounds": 3,
+                                                         "warm_start": True}}
     assert resolved["friction"] == {"enabled": True, "c_r": 100.0, "continuation": []}
     assert resolved["solver"]["warm_start"] == "nearest" and resolved["solver"]["time_limit"] == 900.0
     assert resolved["motion"]["final_posture"] == "free"

@@ -79,6 +79,18 @@ def close_legs(robot: RobotModel, setup, qj, vj, aj, *, tol: float = 1e-12, max_
         dofs = list(chain.dofs)
         vcols = robot.v_index[dofs]
         q, _, _ = support_base_state(robot, fid_s, setup.support_placement, qj, vj, aj)
+        # start from the closed form on Pinocchio's hip placement (far from the placeholders, e.g.
+        # a deep crouch, plain Newton may not converge); Newton then solves Pinocchio's kinematics
+        pin.forwardKinematics(model, data, q)
+        oMp = data.oMi[chain.parent]
+        import casadi as ca
+
+        from .dynamics.leg_ik import leg_angles
+
+        start = np.array(leg_angles(chain, ca.DM(oMp.rotation), ca.DM(oMp.translation),
+                                    ca.DM(target.rotation), ca.DM(target.translation))).ravel()
+        if np.all(np.isfinite(start)):
+            q[robot.q_index[dofs]] = start
         for _ in range(max_iter):
             pin.framesForwardKinematics(model, data, q)
             err_M = target.actInv(data.oMf[fid])

@@ -74,7 +74,9 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
     while True:
         out = solve(problem, s_con, x0=x, options=solver, cache=cache, progress=progress,
                     time_limit=_remaining(time_limit, started),
-                    label=f"[round {rounds}] " if rounds else "", extra_points=extra or None)
+                    label=f"[round {rounds}] " if rounds else "", extra_points=extra or None,
+                    warm=previous[0] if previous is not None and refine.get("warm_start", True)
+                    else None)
         total_iter += out.iterations
         total_time += out.solve_seconds
         if previous is not None and not out.converged:

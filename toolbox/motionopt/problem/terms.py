@@ -59,7 +59,6 @@ class Block:
     limit: np.ndarray
     at: tuple[float, ...] | None = None
     labels: tuple[str, ...] = ()
-    every_point: bool = False  # also at integration points (closure of extra contacts)
 
 
 @dataclass(frozen=True)

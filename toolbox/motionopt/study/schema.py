@@ -213,6 +213,7 @@ class Refinement(Model):
     enabled: Bool = True
     tolerance: Positive = 0.01
     max_rounds: Annotated[Int, Field(ge=0)] = 3
+    warm_start: Bool = True   # a round starts from the last one's x and multipliers
 
 
 class Discretization(Model):
