@@ -238,6 +238,15 @@ def main(argv=None) -> int:
             print(_row(rec, recs[variants[0]], recs.get("fd")) + f"   (load {load:.1f})", flush=True)
         if "fd" in recs and "solve" in recs["fd"]:
             print("  fd/this: the finite-difference baseline's solve time over this variant's (same run)")
+            fd = recs["fd"]
+            for v, rec in recs.items():
+                if v == "fd" or "solve" not in rec:
+                    continue
+                note = "" if fd["status"] == "converged" else (
+                    f" (fd did not converge: {fd['status']} after {fd['iterations']} iterations, "
+                    f"criterion {fd['criterion']:.5g}; the ratio is a lower bound)")
+                print(f"  {v}: {fd['solve'] / rec['solve']:.1f}x faster than fd, "
+                      f"{rec['status']} in {rec['iterations']} iterations{note}")
     if args.json:
         Path(args.json).write_text(json.dumps(records, indent=2))
     return 0
