@@ -33,7 +33,7 @@ def compiler_command() -> list[str]:
         if shutil.which(name):
             return [name]
     raise UserError("no C compiler found (cc, gcc or clang): install one (e.g. apt-get install gcc) "
-                    "or set CC, or use the interpreted casadi Functions")
+                    "or set CC, or set solver.compile: false in the study (interpreted, slower)")
 
 
 def generate_source(fun) -> str:
