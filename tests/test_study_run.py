@@ -319,7 +319,7 @@ def test_ctrl_c_stops_the_points_and_leaves_them_unfinished(tmp_path):
         time.sleep(0.05)
     driver.send_signal(signal.SIGINT)
     _, err = driver.communicate(timeout=30)
-    assert driver.returncode == 130 and err.strip() == "motionopt run: interrupted"
+    assert driver.returncode == 130 and err.strip() == "motionopt run: interrupted", (driver.returncode, err)
     pids = [int(p.read_text()) for p in out.glob("*/pid")]
     deadline = time.monotonic() + 10
     while any(_alive(pid) for pid in pids):
