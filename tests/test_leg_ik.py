@@ -103,6 +103,9 @@ def test_ik_closure_has_no_closure_rows_and_bounds_the_leg(talos):
     names_eq = {b.name for b in eq.terms.blocks}
     assert "closure:left_foot" in names_eq and "closure:left_foot" not in names_ik
     assert {"joint_limits:closing_legs", "speed_limits:closing_legs"} <= names_ik
+    block = next(b for b in ik.terms.blocks if b.name == "joint_limits:closing_legs")
+    knee = block.labels.index("leg_left_4_joint")
+    assert block.lb[knee] >= 0.05 > talos.lower[talos.joint_names.index("leg_left_4_joint")]
     # the six leg joints carry no variables
     assert eq.layout.n_x - ik.layout.n_x == 6 * (7 - 6)  # 7 coefficients, 6 tied by rest/final
     tr = Transcription(ik, np.linspace(0, 1, 5), hessian="limited-memory")

@@ -197,11 +197,18 @@ def _joint_limits(spec, ctx, path, terms):
     limit = np.where(limit > 0, limit, 1.0)
     if ctx.convex_hull:
         terms.coefficient_bounds.append(CoefficientBounds(_name(spec), "joint_limits", 0, lo, hi))
-        _driven_rows(ctx, terms, _name(spec), "joint_limits", lambda pt: pt.q, lo, hi, limit)
+        lo_closing = lo.copy()
+        for _, chain in ctx.setup.closed_legs:  # the closed form is singular at a straight knee
+            knee = chain.dofs[3]
+            lo_closing[knee] = max(lo_closing[knee], KNEE_MARGIN)
+        _driven_rows(ctx, terms, _name(spec), "joint_limits", lambda pt: pt.q, lo_closing, hi, limit)
     else:
         terms.blocks.append(Block(_name(spec), "joint_limits", lambda pt: pt.q, lo, hi, limit,
                                   labels=robot.joint_names))
     ctx.joint_bounds = (lo, hi)
+
+
+KNEE_MARGIN = 0.05  # rad: a closing leg's knee stays this bent (d acos / dx is infinite at 1)
 
 
 def _driven_rows(ctx, terms, name, family, expr, lo, hi, limit):
