@@ -312,7 +312,11 @@ def test_ctrl_c_stops_the_points_and_leaves_them_unfinished(tmp_path):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
     driver = subprocess.Popen([sys.executable, "-m", "motionopt", "run", str(path), "--out", str(out),
                                "--workers", "2", "--runner", f"{FAKES}:slow_runner", "--quiet"],
-                              cwd=tmp_path, env=env, stderr=subprocess.PIPE, text=True)
+                              cwd=tmp_path, env=env, stderr=subprocess.PIPE, text=True,
+                              # a terminal's foreground process: SIGINT at its default even when
+                              # the test suite itself runs in the background (shells without job
+                              # control start background jobs with SIGINT ignored, inherited)
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while len(list(out.glob("*/pid"))) < 2:
         assert time.monotonic() < deadline and driver.poll() is None
