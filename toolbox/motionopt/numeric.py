@@ -61,11 +61,17 @@ def support_base_state(robot: RobotModel, frame_id: int, oMf, qj, vj, aj):
 
 def close_legs(robot: RobotModel, setup, qj, vj, aj, *, tol: float = 1e-12, max_iter: int = 50):
     """Joint (q, qd, qdd) with each closing leg of `setup.closed_legs` solved by Pinocchio: Newton
-    iterations on the foot placement (log6 error, local frame) from the given values, then
-    J_c qd_c = -J_rest v and J_c qdd_c = -(spatial foot acceleration with qdd_c = 0) so the foot
-    has zero twist and zero acceleration. The numeric twin of the closed-form IK the optimizer uses
-    (`motionopt.dynamics.leg_ik`): the dense check compares the two."""
+    iterations on the foot placement (log6 error, local frame), started from the closed form on
+    Pinocchio's hip placement (plain Newton from the placeholders may not converge, e.g. in a
+    deep crouch), then J_c qd_c = -J_rest v and J_c qdd_c = -(spatial foot acceleration with
+    qdd_c = 0) so the foot has zero twist and zero acceleration. The numeric twin of the
+    closed-form IK the optimizer uses (`motionopt.dynamics.leg_ik`): the dense check compares the
+    two. The base state follows from the support leg alone, so it is computed once."""
+    import casadi as ca
     import pinocchio as pin
+
+    from .dynamics.leg_ik import leg_angles
+    from .errors import UserError
 
     if not setup.closed_legs:
         return qj, vj, aj
@@ -73,24 +79,18 @@ def close_legs(robot: RobotModel, setup, qj, vj, aj, *, tol: float = 1e-12, max_
     data = model.createData()
     qj, vj, aj = (np.array(x, float).copy() for x in (qj, vj, aj))
     fid_s = robot.contacts[setup.support].frame_id
+    q, v, a = support_base_state(robot, fid_s, setup.support_placement, qj, vj, aj)
     for contact, chain in setup.closed_legs:
         fid = robot.contacts[contact].frame_id
         target = setup.contact_placements[contact]
         dofs = list(chain.dofs)
-        vcols = robot.v_index[dofs]
-        q, _, _ = support_base_state(robot, fid_s, setup.support_placement, qj, vj, aj)
-        # start from the closed form on Pinocchio's hip placement (far from the placeholders, e.g.
-        # a deep crouch, plain Newton may not converge); Newton then solves Pinocchio's kinematics
+        qcols, vcols = robot.q_index[dofs], robot.v_index[dofs]
         pin.forwardKinematics(model, data, q)
         oMp = data.oMi[chain.parent]
-        import casadi as ca
-
-        from .dynamics.leg_ik import leg_angles
-
         start = np.array(leg_angles(chain, ca.DM(oMp.rotation), ca.DM(oMp.translation),
                                     ca.DM(target.rotation), ca.DM(target.translation))).ravel()
         if np.all(np.isfinite(start)):
-            q[robot.q_index[dofs]] = start
+            q[qcols] = start
         for _ in range(max_iter):
             pin.framesForwardKinematics(model, data, q)
             err_M = target.actInv(data.oMf[fid])
@@ -98,25 +98,18 @@ def close_legs(robot: RobotModel, setup, qj, vj, aj, *, tol: float = 1e-12, max_
             if np.max(np.abs(err)) < tol:
                 break
             J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)[:, vcols]
-            q[robot.q_index[dofs]] -= np.linalg.solve(pin.Jlog6(err_M) @ J, err)
+            q[qcols] -= np.linalg.solve(pin.Jlog6(err_M) @ J, err)
         else:
-            from .errors import UserError
-
             raise UserError(f"the leg closing contact '{contact}' cannot reach it "
                             f"(placement error {np.max(np.abs(err)):.2g} after {max_iter} iterations)")
-        qj[dofs] = q[robot.q_index[dofs]]
-        vj[dofs] = 0.0
-        aj[dofs] = 0.0
-        q, v, a = support_base_state(robot, fid_s, setup.support_placement, qj, vj, aj)
-        pin.computeJointJacobians(model, data, q)
-        pin.framesForwardKinematics(model, data, q)
-        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL)
+        v[vcols] = 0.0
+        a[vcols] = 0.0
+        J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
         Jc = J[:, vcols]
         v[vcols] = -np.linalg.solve(Jc, J @ v)
         pin.forwardKinematics(model, data, q, v, a)
-        drift = pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector
-        vj[dofs] = v[vcols]
-        aj[dofs] = -np.linalg.solve(Jc, drift)
+        a[vcols] = -np.linalg.solve(Jc, pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector)
+        qj[dofs], vj[dofs], aj[dofs] = q[qcols], v[vcols], a[vcols]
     return qj, vj, aj
 
 

@@ -90,20 +90,17 @@ def leg_chain(tree: KinematicTree, frame_id: int) -> LegChain:
                     shank=lengths[1], foot=tree.frames[frame_id].placement)
 
 
-def _mat(R):
-    return ca.vertcat(*[ca.horzcat(*row) for row in R]) if isinstance(R, (list, tuple)) else R
-
-
 def leg_angles(chain: LegChain, parent_R, parent_p, target_R, target_p):
     """The six joint angles (hip yaw, roll, pitch, knee, ankle pitch, roll) that put the contact
     frame at the world placement (target_R, target_p), the hip's parent joint being at
-    (parent_R, parent_p). casadi column (6,) of the inputs' type; knee bent forward (>= 0)."""
-    Rp, pp = _mat(parent_R), ca.vertcat(*parent_p) if isinstance(parent_p, (list, tuple)) else parent_p
+    (parent_R, parent_p): casadi SX/DM or numpy arrays. casadi column (6,); knee bent forward
+    (>= 0)."""
+    Rp, pp = parent_R, parent_p
     R1, t1 = ca.DM(chain.hip[0]), ca.DM(chain.hip[1])
     Rh = ca.mtimes(Rp, R1)
     hip = pp + ca.mtimes(Rp, t1)
     FR, Fp = ca.DM(chain.foot[0]), ca.DM(chain.foot[1])
-    Rt, pt = _mat(target_R), ca.vertcat(*target_p) if isinstance(target_p, (list, tuple)) else target_p
+    Rt, pt = target_R, target_p
     R6 = ca.mtimes(Rt, FR.T)            # ankle frame (after both ankle joints)
     p6 = pt - ca.mtimes(R6, Fp)
     p = ca.mtimes(Rh.T, p6 - hip)       # ankle in the hip frame

@@ -70,14 +70,14 @@ class PointSymbols:
     def _close_legs(self, q, q_s, q_ss):
         """Joints with each closing leg from its closed-form IK (base from the support foot) and
         its s-derivatives by the chain rule: q_c = ik(q), q_c,s = J q_s, q_c,ss = J q_ss + J_s q_s."""
+        from ..dynamics import spatial as sp
         from ..dynamics.leg_ik import leg_angles, parent_placement
 
         setup, tree = self.setup, self.tree
         fid = self.robot.contacts[setup.support].frame_id
-        Rb, pb = dyn.frame_in_base(tree, fid, q)
-        R0, p0 = ca.DM(setup.support_placement.rotation), ca.DM(setup.support_placement.translation)
-        base_R = ca.mtimes(R0, Rb.T)
-        base = (base_R, p0 - ca.mtimes(base_R, pb))
+        # the base pose that holds the support still: oMb = oMs * bMs(q)^-1
+        base = sp.se3_compose(_se3(setup.support_placement),
+                              sp.se3_inverse(dyn.frame_in_base(tree, fid, q)))
         entries = [[q[i] for i in range(self.n)], [q_s[i] for i in range(self.n)],
                    [q_ss[i] for i in range(self.n)]]
         for contact, chain in setup.closed_legs:
