@@ -31,6 +31,19 @@ def _thaw(value):
     return value
 
 
+def hessians(tr, x, p, lam_f, lam_g):
+    """(own, reference) dense upper triangles of the Lagrangian Hessian of a Transcription: its
+    own hess_lag Function and casadi's AD Hessian of lam_f f + lam_g . g."""
+    import casadi as ca
+    import numpy as np
+
+    lf, lg = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", tr.g.numel())
+    lag = lf * tr.f + ca.dot(lg, tr.g)
+    ref = ca.Function("ref", [tr.x, tr.p, lf, lg], [ca.triu(ca.hessian(lag, tr.x)[0])])
+    own = tr.hessian_function()(x, p, lam_f, lam_g)
+    return np.array(ca.densify(own)), np.array(ca.densify(ref(x, p, lam_f, lam_g)))
+
+
 def rotor_config(D=1.0, T=0.5, n_coef=9, n_int=201) -> dict:
     """Rest-to-rest rotation of a pure inertia in fixed time with the Joule criterion only."""
     return {

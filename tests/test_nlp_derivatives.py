@@ -9,7 +9,7 @@ from motionopt.problem.build import build_problem
 from motionopt.problem.nlp import Transcription
 from motionopt.solve import default_guess
 
-from optim_cases import study_config
+from optim_cases import hessians, study_config
 
 
 @pytest.fixture(scope="module")
@@ -64,13 +64,9 @@ def test_exact_hessian_equals_casadi_ad(problem, cache, refined):
     if refined:
         s_con = np.union1d(s_con, [0.037, 0.5123, 0.9])
     tr = Transcription(problem, s_con, hessian="exact", cache=cache)
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", tr.g.numel())
-    lag = lam_f * tr.f + ca.dot(lam_g, tr.g)
-    ref = ca.Function("ref", [tr.x, tr.p, lam_f, lam_g], [ca.triu(ca.hessian(lag, tr.x)[0])])
     x, p = _point(problem, 1)
     lg = np.random.default_rng(2).normal(size=tr.g.numel())
-    H0 = np.array(ca.densify(ref(x, p, 0.7, lg)))
-    H1 = np.array(ca.densify(tr.hessian_function()(x, p, 0.7, lg)))
+    H1, H0 = hessians(tr, x, p, 0.7, lg)
     assert np.max(np.abs(H1 - H0)) <= 1e-11 * np.max(np.abs(H0))
 
 

@@ -13,7 +13,7 @@ from motionopt.problem.build import build_problem
 from motionopt.problem.nlp import Transcription, _tag
 from motionopt.solve import default_guess
 
-from optim_cases import study_config
+from optim_cases import hessians, study_config
 
 S_CON = np.linspace(0, 1, 13)
 # 0.05 is an integration point (61 points), 0.037 and 0.7321 are not; 0.5 is on the constraint
@@ -170,13 +170,9 @@ def test_jacobian_with_refinement_groups_matches_finite_differences(problem, ref
 
 def test_exact_hessian_with_refinement_groups_equals_casadi_ad(problem, refined):
     tr = refined
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", tr.g.numel())
-    lag = lam_f * tr.f + ca.dot(lam_g, tr.g)
-    ref = ca.Function("ref", [tr.x, tr.p, lam_f, lam_g], [ca.triu(ca.hessian(lag, tr.x)[0])])
     x, p = _x(problem, 3)
     lg = np.random.default_rng(4).normal(size=tr.g.numel())
-    H0 = np.array(ca.densify(ref(x, p, 0.7, lg)))
-    H1 = np.array(ca.densify(tr.hessian_function()(x, p, 0.7, lg)))
+    H1, H0 = hessians(tr, x, p, 0.7, lg)
     assert np.max(np.abs(H1 - H0)) <= 1e-11 * np.max(np.abs(H0))
 
 
