@@ -20,13 +20,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import sys
 import tempfile
 import time
 import timeit
 
 import numpy as np
+
+from machine import machine_facts
 
 N_POINTS = 61
 TARGET = 1.5
@@ -35,20 +36,6 @@ TARGET = 1.5
 def best_per_call(fn, number, repeat=7) -> float:
     """Best time per call [s] over `repeat` runs of `number` calls."""
     return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
-
-
-def machine_facts() -> str:
-    import casadi
-    import pinocchio
-
-    cpu = "unknown"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next(ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return (f"nproc {os.cpu_count()}, CPU {cpu}, Python {platform.python_version()}, "
-            f"casadi {casadi.__version__}, pinocchio {pinocchio.__version__}")
 
 
 def _states(robot, n, seed=0):
@@ -172,7 +159,7 @@ def main(argv=None) -> int:
     from motionopt.dynamics.functions import SymbolicModel
     from motionopt.model import load_robot
 
-    print(machine_facts())
+    print(machine_facts("casadi", "pinocchio"))
     robot = load_robot(args.robot)
     model, data = robot.model, robot.model.createData()
     Q, V, A = _states(robot, N_POINTS)

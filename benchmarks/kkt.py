@@ -12,6 +12,7 @@ matrix K = [[W + d_x I, J^T], [J, -d_c I]] three ways, side by side in one run:
 
     python benchmarks/kkt.py                 # kick, throw and lift
     python benchmarks/kkt.py --studies kick --rounds 5
+    python benchmarks/kkt.py --studies throw,lift --closure   # closure equalities' spectrum
 """
 
 from __future__ import annotations
@@ -37,12 +38,10 @@ def _sparse(M):
                          shape=M.shape)
 
 
-def kkt(study: str):
-    """(W, J) at the default guess of the first point of studies/<study>.yaml."""
-    import scipy.sparse as sp
-
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from solve import study_config  # noqa: E402  (the benchmark's own study loader)
+def _transcription(study: str, hessian: str = "exact", **motion):
+    """(problem, Transcription on the study's constraint grid, default guess x, parameters p) of
+    the first point of studies/<study>.yaml, with `motion` entries overridden."""
+    from solve import study_config  # the solve benchmark's study loader (benchmarks/ is on the path)
 
     from motionopt.posture import resolve_postures
     from motionopt.problem.build import build_problem
@@ -50,16 +49,35 @@ def kkt(study: str):
     from motionopt.solve import default_guess
 
     config, _ = resolve_postures(study_config(study))
+    config["motion"].update(motion)
     problem = build_problem(config)
     s_con = np.linspace(0.0, 1.0, int(config["discretization"]["constraint_points"]))
-    tr = Transcription(problem, s_con, hessian="exact", compile=True, threads=os.cpu_count() or 1)
-    fns = tr.solver_functions()
+    tr = Transcription(problem, s_con, hessian=hessian, compile=True, threads=os.cpu_count() or 1)
     x = np.clip(default_guess(problem), tr.lbx, tr.ubx)
-    p = [problem.setup.c_r, 1.0]
+    return problem, tr, x, [problem.setup.c_r, 1.0]
+
+
+def kkt(study: str):
+    """(W, J) at the default guess of the first point of studies/<study>.yaml."""
+    import scipy.sparse as sp
+
+    _, tr, x, p = _transcription(study)
+    fns = tr.solver_functions()
     J = _sparse(fns["jac_g"](x, p)[1])
     U = _sparse(fns["hess_lag"](x, p, 1.0, np.full(tr.g.numel(), 0.1)))
     W = U + U.T - sp.diags(U.diagonal())
     return W, J
+
+
+def closure_spectrum(study: str) -> np.ndarray | None:
+    """Singular values of the Jacobian of the closure equalities (`motion.closure: equality`) at
+    the default guess: why the closed-form leg closure replaced them (docs/formulation.md, 4)."""
+    problem, tr, x, p = _transcription(study, hessian="limited-memory", closure="equality")
+    rows = [i for i, key in enumerate(tr.row_keys()) if key[0].startswith("closure")]
+    if not rows:
+        return None
+    J = _sparse(tr.solver_functions(hessian=False)["jac_g"](x, p)[1])
+    return np.linalg.svd(J[rows].toarray(), compute_uv=False)
 
 
 def time_factorizations(W, J, rounds: int, d_c: float = 1e-3) -> dict:
@@ -92,7 +110,19 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--studies", default="kick,throw,lift")
     parser.add_argument("--rounds", type=int, default=5, help="best of this many factorizations")
+    parser.add_argument("--closure", action="store_true",
+                        help="instead: singular values of the closure equalities' Jacobian")
     args = parser.parse_args(argv)
+    if args.closure:
+        print("  study   rows  sigma_max  sigma_min  rows with sigma < 1e-8 sigma_max")
+        for study in [s for s in args.studies.split(",") if s]:
+            sv = closure_spectrum(study)
+            if sv is None:
+                print(f"  {study:<6} no extra contact")
+                continue
+            print(f"  {study:<6} {sv.size:5d} {sv[0]:10.3g} {sv[-1]:10.3g} "
+                  f"{int(np.sum(sv < 1e-8 * sv[0])):6d}", flush=True)
+        return 0
     print(f"nproc {os.cpu_count()}, OMP/OpenBLAS threads {os.environ.get('OMP_NUM_THREADS', 'unset')}")
     print("  study   n_x  rows  nnz(J)  nnz(L+U) splu   splu[ms] dense[ms] schur[ms] splu/schur")
     for study in [s for s in args.studies.split(",") if s]:
@@ -106,4 +136,5 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     sys.path.insert(0, str(ROOT / "toolbox"))
+    sys.path.insert(0, str(ROOT / "benchmarks"))
     sys.exit(main())

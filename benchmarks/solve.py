@@ -1,20 +1,27 @@
 """Optimizer speed on the Talos studies: one IPOPT solve per variant, side by side in one run.
 
 For each study (first point, its own constraint points, from the default guess; no friction
-continuation, no refinement rounds) and each variant, prints: status, iterations, criterion, solve
+continuation, no refinement rounds) and each variant, prints: status, iterations, how many of
+them needed a Hessian perturbation (inertia correction: extra factorizations), criterion, solve
 time, the wall time spent in each NLP Function (casadi's t_wall_nlp_*) and in IPOPT itself (the
-rest), the build time split into symbolic construction and compilation, and ratios to the
-finite-difference baseline and to the first variant.
+rest), the system CPU time of the solve, the build time split into symbolic construction and
+compilation, and ratios to the finite-difference baseline and to the first variant.
 
 Variants (names for --variants):
   exact        exact Hessian, compiled Functions (built before timing: the cached case), solve()'s
                default IPOPT options
   adaptive     exact Hessian, IPOPT mu_strategy adaptive
   cold         the same, compiled in a fresh temporary cache (build time = cold compile)
-  monotone     exact Hessian, IPOPT mu_strategy monotone (instead of adaptive)
-  warm         after an exact solve, the warm re-solve (x and multipliers) with the constraint points
-               a refinement round adds (dense check, violations > 1%; 3 fixed points if none):
-               the row shows the re-solve
+  monotone     exact Hessian, IPOPT mu_strategy monotone (solve()'s default, said explicitly)
+  mumps1000    exact Hessian, IPOPT's own default mumps_mem_percent 1000 (solve() uses 10)
+  perturb      exact Hessian, perturb_dec_fact 0.9 (keep Hessian perturbations longer)
+  spral        exact Hessian, linear solver SPRAL instead of MUMPS
+  closure-eq   exact Hessian, double support held by closure equalities (motion.closure:
+               equality) instead of the closed-form leg
+  warm         after an exact solve, the warm re-solve (x and multipliers) with the points the
+               pipeline's first refinement round adds for the violated terms (dense check,
+               violations > 1%; 3 fixed points of the first per-point term if none): the row
+               shows the re-solve
   exact-con    exact curvature at constraint points only, Gauss-Newton elsewhere
   gn           Gauss-Newton Hessian (no dynamics curvature)
   lbfgs        IPOPT's limited-memory Hessian, exact first derivatives
@@ -36,12 +43,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
+import resource
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from machine import machine_facts
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDIES = ROOT / "studies"
@@ -52,6 +61,11 @@ VARIANTS = {
     "cold": {"hessian": "exact", "compile": True, "cold": True},
     "monotone": {"hessian": "exact", "compile": True, "ipopt": {"mu_strategy": "monotone"}},
     "adaptive": {"hessian": "exact", "compile": True, "ipopt": {"mu_strategy": "adaptive"}},
+    "mumps1000": {"hessian": "exact", "compile": True, "ipopt": {"mumps_mem_percent": 1000}},
+    "perturb": {"hessian": "exact", "compile": True, "ipopt": {"perturb_dec_fact": 0.9}},
+    "spral": {"hessian": "exact", "compile": True, "ipopt": {"linear_solver": "spral"},
+              "env": {"OMP_CANCELLATION": "TRUE", "OMP_PROC_BIND": "TRUE"}},  # SPRAL requires them
+    "closure-eq": {"hessian": "exact", "compile": True, "motion": {"closure": "equality"}},
     "warm": {"hessian": "exact", "compile": True, "warm": True},
     "exact-con": {"hessian": "exact-constraints", "compile": True},
     "gn": {"hessian": "gauss-newton", "compile": True},
@@ -64,32 +78,11 @@ VARIANTS = {
 FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
 
-def machine_facts() -> str:
-    import casadi
-
-    cpu = "unknown"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next(ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    cc = subprocess.run(["cc", "--version"], capture_output=True, text=True).stdout.splitlines()
-    return (f"nproc {os.cpu_count()}, CPU {cpu}, Python {platform.python_version()}, "
-            f"casadi {casadi.__version__}, {cc[0] if cc else 'no cc'}")
-
-
 def study_config(name: str) -> dict:
     """Resolved plain config of the first point of studies/<name>.yaml."""
     from motionopt.study.loader import load_study
 
-    def thaw(v):
-        if isinstance(v, dict):
-            return {k: thaw(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [thaw(x) for x in v]
-        return v
-
-    return thaw(dict(load_study(STUDIES / f"{name}.yaml").points[0].resolved()))
+    return load_study(STUDIES / f"{name}.yaml").points[0].resolved()
 
 
 def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_iter: int,
@@ -103,7 +96,9 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     from motionopt.posture import resolve_postures
 
     spec = VARIANTS[variant]
-    config, _ = resolve_postures(study_config(study))  # postures the study solves (lift)
+    config = study_config(study)
+    config["motion"].update(spec.get("motion", {}))
+    config, _ = resolve_postures(config)  # postures the study solves (lift)
     problem = build_problem(config)
     s_con = np.linspace(0.0, 1.0, int(config["discretization"]["constraint_points"]))
     ipopt = {"max_wall_time": float(time_limit), **spec.get("ipopt", {})}
@@ -114,19 +109,23 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     t0 = time.perf_counter()
     out = solve(problem, s_con, options={**options, "max_iter": 0}, cache=cache)  # build only
     build = time.perf_counter() - t0
-    first = None
+    first, extra = None, None
     if spec.get("warm"):
+        from motionopt.pipeline import refinement_points
         from motionopt.verify import verify
 
         first = solve(problem, s_con, options=options, cache=cache)
-        # the points a refinement round would add: where the dense check sees violations > 1%
+        # the points the pipeline's first refinement round adds (dense check, tolerance 1%)
         ver = verify(problem, first.solution, dense_factor=10, tol=0.01)
-        extra = sorted({round(x, 9) for pts in ver.worst_points.values() for x in pts})
-        s_con = np.union1d(s_con, extra or [0.21, 0.46, 0.79])
-        solve(problem, s_con, options={**options, "max_iter": 0}, cache=cache)  # build the new groups
+        extra = refinement_points(problem, ver, s_con, {}, 0.01) or {
+            next(b.name for b in problem.terms.blocks if b.at is None): [0.21, 0.46, 0.79]}
+        solve(problem, s_con, options={**options, "max_iter": 0}, cache=cache,
+              extra_points=extra)  # build the new groups
+    sys0 = resource.getrusage(resource.RUSAGE_SELF).ru_stime
     t0 = time.perf_counter()
-    out2 = solve(problem, s_con, options=options, cache=cache, warm=first)
+    out2 = solve(problem, s_con, options=options, cache=cache, warm=first, extra_points=extra)
     wall = time.perf_counter() - t0
+    system = resource.getrusage(resource.RUSAGE_SELF).ru_stime - sys0
     t = out2.timing
     funcs = {k: t.get(f"t_wall_{k}", 0.0) for k in FUNCTIONS}
     return {"study": study, "variant": variant, "status": out2.status, "solver_status": out2.solver_status,
@@ -137,7 +136,8 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
             "build_compile": out.timing["build_compile"], "libraries": out.timing["libraries_built"],
             "setup": out2.build_seconds, "n_x": problem.layout.n_x, "n_g": int(out2.lam_g.size),
             "threads": threads, "max_violation": out2.max_violation_points,
-            "first_iterations": None if first is None else first.iterations}
+            "first_iterations": None if first is None else first.iterations,
+            "regularized": t.get("regularized_iterations", 0), "system": system}
 
 
 def _child(args) -> int:
@@ -151,6 +151,7 @@ def _spawn(study, variant, args) -> dict:
     env = dict(os.environ)
     env.setdefault("OMP_NUM_THREADS", "1")        # MUMPS / OpenBLAS: no spinning threads
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    env.update(VARIANTS[variant].get("env", {}))
     tmp = None
     if VARIANTS[variant].get("cold"):
         tmp = tempfile.TemporaryDirectory(prefix="motionopt-bench-")
@@ -181,15 +182,16 @@ def _row(rec: dict, base: dict | None, fd: dict | None) -> str:
                 else "      ")
     ratio_base = (f"{rec['solve'] / base['solve']:6.2f}x" if base and "solve" in base and base["solve"] > 0
                   else "      ")
-    return (f"  {rec['variant']:<10} {rec['status']:<15} {rec['iterations']:5d} {rec['criterion']:11.5g} "
+    return (f"  {rec['variant']:<10} {rec['status']:<15} {rec['iterations']:5d} {rec['regularized']:5d} "
+            f"{rec['criterion']:11.5g} "
             f"{rec['solve']:8.2f} {f['nlp_f'] + f['nlp_g']:7.2f} {f['nlp_grad_f']:7.2f} "
-            f"{f['nlp_jac_g']:7.2f} {f['nlp_hess_l']:7.2f} {rec['ipopt']:7.2f} "
+            f"{f['nlp_jac_g']:7.2f} {f['nlp_hess_l']:7.2f} {rec['ipopt']:7.2f} {rec['system']:6.2f} "
             f"{rec['solve'] / max(rec['iterations'], 1) * 1e3:7.1f} "
             f"{rec['build_symbolic']:6.1f} {rec['build_compile']:7.1f} {ratio_fd} {ratio_base}")
 
 
-HEADER = ("  variant    status          iters   criterion  solve[s]  f,g[s] grad[s]  jac[s] hess[s] "
-          "ipopt[s] ms/iter sym[s] comp[s]  fd/this this/1st")
+HEADER = ("  variant    status          iters   reg   criterion  solve[s]  f,g[s] grad[s]  jac[s] hess[s] "
+          "ipopt[s] sys[s] ms/iter sym[s] comp[s]  fd/this this/1st")
 
 
 def main(argv=None) -> int:
@@ -217,7 +219,7 @@ def main(argv=None) -> int:
     unknown = [v for v in variants if v not in VARIANTS]
     if unknown:
         parser.error(f"unknown variant(s) {', '.join(unknown)}; known: {', '.join(VARIANTS)}")
-    print(machine_facts())
+    print(machine_facts("casadi", compiler=True))
     print(f"threads {args.threads}, linear solver {args.linear_solver}, OMP/OpenBLAS threads "
           f"{os.environ.get('OMP_NUM_THREADS', '1')}, time limit {args.time_limit:g} s per variant")
     records = []

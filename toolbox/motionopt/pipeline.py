@@ -97,17 +97,7 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
                 or ver.max_violation <= tol
                 or rounds >= int(refine.get("max_rounds", 3))):
             break
-        # the dense points violating a family go to the per-point terms of that family that are
-        # violated themselves (verify records points per family, worst values per term); `at:`
-        # terms hold at their instants already, closure is no limit (never in worst_points)
-        new = {}
-        for b in problem.terms.blocks:
-            if b.at is not None or ver.terms.get(b.name, 0.0) <= tol:
-                continue
-            pts = np.setdiff1d(np.round(ver.worst_points.get(b.family, []), 9), np.round(s_con, 9))
-            pts = np.setdiff1d(pts, np.round(extra.get(b.name, []), 9))
-            if pts.size:
-                new[b.name] = pts
+        new = refinement_points(problem, ver, s_con, extra, tol)
         if not new:
             break
         if progress is not None:
@@ -119,6 +109,23 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
         rounds += 1
     out.iterations, out.solve_seconds = total_iter, total_time
     return out, ver, rounds, s_con
+
+
+def refinement_points(problem, ver, s_con, extra: dict, tol: float) -> dict:
+    """Term name -> new refinement points after a dense check: the dense points violating a
+    family go to the per-point terms of that family that are violated themselves (verify records
+    points per family, worst values per term), minus the points they already hold at (s_con and
+    their `extra` points). `at:` terms hold at their instants already; closure is no limit
+    (never in worst_points)."""
+    new = {}
+    for b in problem.terms.blocks:
+        if b.at is not None or ver.terms.get(b.name, 0.0) <= tol:
+            continue
+        pts = np.setdiff1d(np.round(ver.worst_points.get(b.family, []), 9), np.round(s_con, 9))
+        pts = np.setdiff1d(pts, np.round(extra.get(b.name, []), 9))
+        if pts.size:
+            new[b.name] = pts
+    return new
 
 
 def _remaining(limit, started):

@@ -213,6 +213,9 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     timing = {k: float(v) for k, v in stats.items() if k.startswith("t_wall_")}
     timing.update({"build_symbolic": tr.timing["symbolic"], "build_compile": tr.timing["compile"],
                    "libraries_built": tr.timing["libraries_built"], "threads": threads})
+    # iterations whose step needed a Hessian perturbation (inertia correction: extra factorizations)
+    reg = (stats.get("iterations") or {}).get("regularization_size") or []
+    timing["regularized_iterations"] = int(sum(1 for r in reg if r > 0))
     return SolveOutcome(
         status=_STATUS.get(solver_status, "failed"), solver_status=solver_status,
         iterations=int(stats.get("iter_count", 0)), solve_seconds=elapsed, build_seconds=build,

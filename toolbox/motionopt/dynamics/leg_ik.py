@@ -3,8 +3,8 @@
 With both feet on the ground, the base follows from the support foot and the other foot must stay
 where it is. Closure equalities at constraint points (6 per point) are nearly dependent: the foot
 pose along the motion is a smooth function sampled more densely than the splines can vary, so their
-Jacobian is rank deficient (measured on the Talos throw: singular values down to 1e-15 of 150 rows)
-and IPOPT crawls. Computing the closing leg's joints from the base pose instead removes the rows
+Jacobian is rank deficient (Talos throw and lift at the default guess: 96 of 150 singular values
+below 1e-8 of the largest, `benchmarks/kkt.py --closure`) and IPOPT crawls. Computing the closing leg's joints from the base pose instead removes the rows
 and holds the foot still between points too.
 
 The leg must have the usual humanoid geometry (Talos, HRP-2, ...): from the hip, revolute joints
