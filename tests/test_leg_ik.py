@@ -137,3 +137,16 @@ def test_solution_records_the_closed_joints(talos, tmp_path):
     back = Solution.load(sol.save(tmp_path / "solution.npz"))
     assert back.closed_joints == sol.closed_joints
     assert np.array_equal(back.coefficients, sol.coefficients)
+
+
+def test_a_leg_carrying_the_support_cannot_close_a_contact(talos):
+    from dataclasses import replace
+
+    # a second contact on the support foot's own leg: its joints place the base, so they cannot
+    # also be computed from it
+    contacts = dict(talos.contacts, right_heel=replace(talos.contacts["right_foot"], name="right_heel"))
+    robot = replace(talos, contacts=contacts)
+    cfg = _config(contacts=["right_foot", "right_heel"], closure="ik")
+    with pytest.raises(FieldError, match="carry the support 'right_foot'") as err:
+        build_problem(cfg, robot=robot)
+    assert err.value.path == ("motion", "closure")

@@ -195,7 +195,8 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
         fixed[j] = float(q_init[robot.q_index[j]] if value == "initial" else value)
 
     extra = tuple(contacts[1:] if robot.floating_base else contacts)
-    closed_legs = _closed_legs(robot, extra, motion.get("closure", "auto"), fixed)
+    closed_legs = _closed_legs(robot, contacts[0] if contacts else None, extra,
+                               motion.get("closure", "auto"), fixed)
     friction = config.get("friction") or {}
     setup = MotionSetup(robot=robot, support=contacts[0] if (contacts and robot.floating_base) else None,
                         extra_contacts=extra, closed_legs=closed_legs,
@@ -254,7 +255,8 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
                          duration_bounds=bounds, joint_bounds=(lo, hi))
 
 
-def _closed_legs(robot: RobotModel, extra: tuple[str, ...], mode: str, fixed: dict) -> tuple:
+def _closed_legs(robot: RobotModel, support: str, extra: tuple[str, ...], mode: str,
+                 fixed: dict) -> tuple:
     """(contact, LegChain) for the extra contacts whose leg joints are computed in closed form.
 
     mode "ik" requires it for every extra contact (FieldError naming the reason otherwise),
@@ -267,12 +269,16 @@ def _closed_legs(robot: RobotModel, extra: tuple[str, ...], mode: str, fixed: di
     from .point import tree_of
 
     tree = tree_of(robot)
+    # the base follows from the support's joints: a closing leg must not be among them
+    support_joints = set(tree.support_path(robot.contacts[support].frame_id))
     out, used = [], set()
     for c in extra:
         try:
             chain = leg_chain(tree, robot.contacts[c].frame_id)
             if used.intersection(chain.dofs):
                 raise ValueError("its leg joints close another contact")
+            if support_joints.intersection(chain.joints):
+                raise ValueError(f"its leg joints carry the support '{support}'")
         except ValueError as exc:
             if mode == "ik":
                 raise FieldError(("motion", "closure"), f"contact '{c}': {exc}") from None
