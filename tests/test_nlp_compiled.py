@@ -3,6 +3,7 @@ the exact and Gauss-Newton Hessians to 1e-9 relative, on 2 threads; a second tra
 libraries without building the large symbolic graphs. Compiles with the system compiler into the
 per-user cache (about a minute the first time, seconds afterwards)."""
 
+import functools
 import shutil
 
 import casadi as ca
@@ -35,7 +36,7 @@ def _values(tr, x, p, lg):
 
 
 @pytest.mark.parametrize("mode", ["exact", "gauss-newton"])
-def test_compiled_equals_interpreted(problem, mode):
+def test_compiled_equals_interpreted(problem, mode, monkeypatch):
     s_con = np.linspace(0, 1, 13)
     sx = Transcription(problem, s_con, hessian=mode, compile=False, cache={})
     compiled = Transcription(problem, s_con, hessian=mode, compile=True, cache={}, threads=2)
@@ -48,7 +49,16 @@ def test_compiled_equals_interpreted(problem, mode):
         for a, b in zip(ref[name], got[name]):
             assert a.shape == b.shape
             assert np.max(np.abs(a - b)) <= 1e-9 * max(1.0, np.max(np.abs(a))), name
-    # warm: the same transcription again loads every library, compiles nothing
+    # warm: the same transcription again loads every library, compiles nothing and never builds
+    # the large symbolic graphs (the dynamics' Jacobian and curvature)
+    for name in ("_jacobian_sx", "_curvature_sx"):
+        # functools.wraps keeps inspect.getsource (part of the libraries' keys) unchanged
+        @functools.wraps(getattr(Transcription, name))
+        def never(*args, **kwargs):
+            raise AssertionError("a warm compiled build built a large symbolic graph")
+
+        monkeypatch.setattr(Transcription, name, never)
     again = Transcription(problem, s_con, hessian=mode, compile=True, cache={}, threads=2)
     assert again.timing["libraries_built"] == 0
-    assert again.timing["symbolic"] < sx.timing["symbolic"]
+    for name, b in _values(again, x, p, lg).items():
+        assert np.max(np.abs(b[0] - got[name][0])) == 0.0, name
