@@ -53,5 +53,5 @@ def misbehaving_runner(config, out_dir, warm_start):
 
 def slow_runner(config, out_dir, warm_start):
     (out_dir / "pid").write_text(str(os.getpid()))
-    time.sleep(2.0)  # long enough that a loaded machine cannot finish a sweep before the signal
+    time.sleep(0.7)
     return fake_runner(config, out_dir, warm_start)
