@@ -64,6 +64,13 @@ def _sparse_sum(rows, cols, vals, shape) -> ca.DM:
     return ca.DM(sp, m.data.tolist())
 
 
+def _sparse_dm(M: np.ndarray) -> ca.DM:
+    """DM with the structural zeros of M dropped: a dense DM of a 0/1 map would make every
+    row built from it depend on every variable (dense Jacobian rows, dense KKT fill)."""
+    r, c = np.nonzero(M)
+    return _sparse_sum(r, c, M[r, c], M.shape)
+
+
 def trapezoid_weights(n: int) -> np.ndarray:
     w = np.full(n, 1.0 / (n - 1))
     w[0] = w[-1] = 0.5 / (n - 1)
@@ -568,7 +575,7 @@ class Transcription:
                     ubx[col] = min(ubx[col], cb.upper[j])
             else:
                 D = prob.spline.derivative_matrix(1)  # (n-1, n)
-                Cm = ca.reshape(ca.mtimes(ca.DM(lay.P), x[: lay.n_joint_vars]) + ca.DM(lay.c0),
+                Cm = ca.reshape(ca.mtimes(_sparse_dm(lay.P), x[: lay.n_joint_vars]) + ca.DM(lay.c0),
                                 lay.n_joints, lay.n_coef)
                 Dq = ca.mtimes(Cm, ca.DM(D).T)  # (n_joints, n_coef-1): coefficients of q_s
                 qd_max = ca.DM(cb.upper)
