@@ -9,7 +9,10 @@ compilation, and ratios to the finite-difference baseline and to the first varia
 
 Variants (names for --variants):
   exact        exact Hessian, compiled Functions (built before timing: the cached case), solve()'s
-               default IPOPT options
+               default IPOPT options; the study's friction continuation first (`friction.
+               continuation`, each stage warm from the previous one, as `motionopt run` does):
+               the row sums every stage (iterations, times); *stages* lists their iterations
+  direct       the same without the continuation: one solve at the study's c_r
   adaptive     exact Hessian, IPOPT mu_strategy adaptive
   cold         the same, compiled in a fresh temporary cache (build time = cold compile)
   monotone     exact Hessian, IPOPT mu_strategy monotone (solve()'s default, said explicitly)
@@ -58,6 +61,7 @@ DEFAULT_STUDIES = ("kick", "throw", "lift")
 DEFAULT_VARIANTS = ("exact", "lbfgs", "fd")
 VARIANTS = {
     "exact": {"hessian": "exact", "compile": True},
+    "direct": {"hessian": "exact", "compile": True, "direct": True},
     "cold": {"hessian": "exact", "compile": True, "cold": True},
     "monotone": {"hessian": "exact", "compile": True, "ipopt": {"mu_strategy": "monotone"}},
     "adaptive": {"hessian": "exact", "compile": True, "ipopt": {"mu_strategy": "adaptive"}},
@@ -101,7 +105,7 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     config, _ = resolve_postures(config)  # postures the study solves (lift)
     problem = build_problem(config)
     s_con = np.linspace(0.0, 1.0, int(config["discretization"]["constraint_points"]))
-    ipopt = {"max_wall_time": float(time_limit), **spec.get("ipopt", {})}
+    ipopt = dict(spec.get("ipopt", {}))
     options = {"hessian": spec["hessian"], "compile": spec["compile"], "threads": threads,
                "tol": float(config["solver"].get("tol", 1e-6)), "max_iter": max_iter,
                "linear_solver": linear_solver, "options": ipopt}
@@ -114,7 +118,7 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
         from motionopt.pipeline import refinement_points
         from motionopt.verify import verify
 
-        first = solve(problem, s_con, options=options, cache=cache)
+        first = solve(problem, s_con, options=options, cache=cache, time_limit=time_limit)
         # the points the pipeline's first refinement round adds (dense check, tolerance 1%)
         ver = verify(problem, first.solution, dense_factor=10, tol=0.01)
         extra = refinement_points(problem, ver, s_con, {}, 0.01) or {
@@ -123,21 +127,35 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
               extra_points=extra)  # build the new groups
     sys0 = resource.getrusage(resource.RUSAGE_SELF).ru_stime
     t0 = time.perf_counter()
-    out2 = solve(problem, s_con, options=options, cache=cache, warm=first, extra_points=extra)
+    stages = []
+    if first is None and not spec.get("direct"):
+        # the study's friction continuation, as `motionopt run` solves it (pipeline.continuation)
+        from motionopt.pipeline import continuation
+
+        stages = continuation(problem, s_con, solver=options, cache=cache, time_limit=time_limit)
+        warm = stages[-1] if stages and stages[-1].converged else None
+    else:
+        warm = first
+    left = max(time_limit - (time.perf_counter() - t0), 1.0)  # one time budget for all stages
+    out2 = solve(problem, s_con, options=options, cache=cache, warm=warm, extra_points=extra,
+                 x0=stages[-1].x if stages else None, time_limit=left)
     wall = time.perf_counter() - t0
     system = resource.getrusage(resource.RUSAGE_SELF).ru_stime - sys0
-    t = out2.timing
-    funcs = {k: t.get(f"t_wall_{k}", 0.0) for k in FUNCTIONS}
+    runs = stages + [out2]  # every timed solve: the continuation stages, then the study's c_r
+    funcs = {k: sum(o.timing.get(f"t_wall_{k}", 0.0) for o in runs) for k in FUNCTIONS}
+    solve_s = sum(o.solve_seconds for o in runs)
     return {"study": study, "variant": variant, "status": out2.status, "solver_status": out2.solver_status,
-            "iterations": out2.iterations, "criterion": out2.criterion, "T": out2.solution.T,
-            "solve": out2.solve_seconds, "wall": wall, "functions": funcs,
-            "ipopt": out2.solve_seconds - sum(funcs.values()),
+            "iterations": sum(o.iterations for o in runs), "criterion": out2.criterion,
+            "T": out2.solution.T, "stages": [o.iterations for o in runs],
+            "solve": solve_s, "wall": wall, "functions": funcs,
+            "ipopt": solve_s - sum(funcs.values()),
             "build": build, "build_symbolic": out.timing["build_symbolic"],
             "build_compile": out.timing["build_compile"], "libraries": out.timing["libraries_built"],
             "setup": out2.build_seconds, "n_x": problem.layout.n_x, "n_g": int(out2.lam_g.size),
             "threads": threads, "max_violation": out2.max_violation_points,
             "first_iterations": None if first is None else first.iterations,
-            "regularized": t.get("regularized_iterations", 0), "system": system}
+            "regularized": sum(o.timing.get("regularized_iterations", 0) for o in runs),
+            "system": system}
 
 
 def _child(args) -> int:
@@ -237,7 +255,10 @@ def main(argv=None) -> int:
             if "n_x" in rec and len(recs) == 1:
                 print(f"  {rec['n_x']} variables, {rec['n_g']} constraint rows")
                 print(HEADER)
-            print(_row(rec, recs[variants[0]], recs.get("fd")) + f"   (load {load:.1f})", flush=True)
+            stages = rec.get("stages") or []
+            split = f"   stages {'+'.join(map(str, stages))}" if len(stages) > 1 else ""
+            print(_row(rec, recs[variants[0]], recs.get("fd")) + f"   (load {load:.1f}){split}",
+                  flush=True)
         if "fd" in recs and "solve" in recs["fd"]:
             print("  fd/this: the finite-difference baseline's solve time over this variant's (same run)")
             fd = recs["fd"]

@@ -42,6 +42,28 @@ class _Tee:
         self.fh.close()
 
 
+def continuation(problem, s_con, *, solver: dict, cache: dict, x0=None, progress=None,
+                 time_limit: float | None = None) -> list:
+    """The study's friction continuation (`friction.continuation`: c_r values below c_r), one
+    solve per value; each stage starts from the previous one's x and multipliers (a stage that did
+    not converge passes on its x only). Returns the stages' outcomes (none without friction).
+
+    Why: the regularised dry friction atan(c_r qd) is stiff at the study's c_r; measured on the
+    Talos showcases, a soft stage first takes fewer iterations in total (docs/performance.md)."""
+    from .solve import solve
+
+    friction = problem.config.get("friction") or {}
+    schedule = list(friction.get("continuation") or []) if problem.setup.friction else []
+    started = time.perf_counter()
+    stages, x, warm = [], x0, None
+    for c_r in schedule:
+        out = solve(problem, s_con, x0=x, c_r=c_r, options=solver, cache=cache, progress=progress,
+                    time_limit=_remaining(time_limit, started), label=f"[c_r={c_r:g}] ", warm=warm)
+        stages.append(out)
+        x, warm = out.x, (out if out.converged else None)
+    return stages
+
+
 def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
     """Continuation on c_r, then refinement rounds; returns (outcome, verification, rounds, s_con).
 
@@ -52,20 +74,16 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
     from .verify import verify
 
     disc = problem.config["discretization"]
-    friction = problem.config.get("friction") or {}
     s_con = np.linspace(0.0, 1.0, int(disc["constraint_points"]))
     cache = {} if cache is None else cache
-    x = warm_x
-    total_iter, total_time = 0, 0.0
-    schedule = list(friction.get("continuation") or []) if problem.setup.friction else []
     time_limit = float(solver.get("time_limit") or 0) or None
     started = time.perf_counter()
-    for c_r in schedule:
-        out = solve(problem, s_con, x0=x, c_r=c_r, options=solver, cache=cache, progress=progress,
-                    time_limit=_remaining(time_limit, started), label=f"[c_r={c_r:g}] ")
-        total_iter += out.iterations
-        total_time += out.solve_seconds
-        x = out.x
+    stages = continuation(problem, s_con, solver=solver, cache=cache, x0=warm_x, progress=progress,
+                          time_limit=time_limit)
+    total_iter = sum(o.iterations for o in stages)
+    total_time = sum(o.solve_seconds for o in stages)
+    x = stages[-1].x if stages else warm_x
+    stage = stages[-1] if stages and stages[-1].converged else None
     refine = disc.get("refinement") or {}
     tol = float(refine.get("tolerance", 0.01))
     extra: dict = {}  # term name -> refinement points (off s_con) of that term
@@ -75,8 +93,8 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
         out = solve(problem, s_con, x0=x, options=solver, cache=cache, progress=progress,
                     time_limit=_remaining(time_limit, started),
                     label=f"[round {rounds}] " if rounds else "", extra_points=extra or None,
-                    warm=previous[0] if previous is not None and refine.get("warm_start", True)
-                    else None)
+                    warm=(previous[0] if refine.get("warm_start", True) else None)
+                    if previous is not None else stage)
         total_iter += out.iterations
         total_time += out.solve_seconds
         if previous is not None and not out.converged:

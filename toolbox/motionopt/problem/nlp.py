@@ -676,16 +676,14 @@ class Transcription:
     def hessian_function(self):
         """hess_lag for nlpsol: (x, p, lam_f, lam_g) -> triu(H).
 
-        Per point M_k = Lk^T H_k Lk in local coefficients (upper triangle); points with the same
-        local coefficients are summed first, then each sum is scattered to x:
-        H = sum_start S^T (sum_k M_k) S."""
-        lay = self.layout
+        Per point M_k = Lk^T H_k Lk in local coefficients (upper triangle); every non-zero of
+        every M_k is added to its entry of triu(H) by one constant sparse matrix (one non-zero per
+        column: `_hessian_scatter`), so the assembly costs one pass over the per-point values."""
         x, p = self.x, self.p
         lam_f = ca.MX.sym("lam_f")
         lam_g = ca.MX.sym("lam_g", self.g.numel())
-        L = self.n_local
         offsets = {id(grp): sl for label, grp, sl in self.g_index if grp is not None}
-        by_start: dict = {}
+        values = []
         for grp, A, b, n_z, Z, Y, starts, basis in self.maps:
             N = len(grp.s)
             if grp.n_g:
@@ -696,25 +694,44 @@ class Transcription:
             point = self._point_hessian(grp)
             M = self._mapped(point, N)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, LAM,
                                        ca.repmat(lam_f, 1, N), basis)
-            uniq = sorted(set(int(s) for s in starts))
-            R = np.zeros((N, len(uniq)))
-            for k, s in enumerate(starts):
-                R[k, uniq.index(int(s))] = 1.0
-            sums = ca.mtimes(ca.reshape(M, L * L, N), ca.DM(R)) if N > 1 else ca.reshape(M, L * L, 1)
-            for j, s in enumerate(uniq):
-                by_start.setdefault(s, []).append(sums[:, j])
-        uniq = sorted(by_start)
-        if uniq:
-            # U = triu(sum M_k): H = S^T (U + U^T - diag U) S = X + X^T - Diag(S^T diag U), X = S^T U S
-            blocks = [ca.reshape(sum(by_start[s][1:], by_start[s][0]), L, L) for s in uniq]
-            U = ca.diagcat(*blocks)
-            S = self._scatter(uniq)
-            X = ca.mtimes(S.T, ca.mtimes(U, S))
-            H = ca.triu(X) + ca.tril(X).T - ca.diag(ca.mtimes(S.T, ca.diag(U)))
-        else:
-            H = ca.MX(lay.n_x, lay.n_x)
+            values.append(M.nz[:])  # block k's non-zeros follow block k-1's (column-major)
+        sp, Q = self._hessian_scatter()
+        H = ca.MX(sp, ca.mtimes(Q, ca.vertcat(*values))) if values else ca.MX(self.layout.n_x, self.layout.n_x)
         return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [H],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+
+    def _hessian_scatter(self):
+        """(sparsity of triu(H), Q): triu(H)'s non-zeros = Q @ (the non-zeros of every point's
+        upper-triangular M_k, in the order of `self.maps` and of the points). A local pair (r, c)
+        goes to x pair (min, max) of its coefficients' x indices; an off-diagonal local pair whose
+        coefficients are one x variable (tied coefficients) lands on the diagonal twice."""
+        local = next(iter(self._fn("local", self._curvature_needed()).values()))
+        sp_l = local.sparsity_out(0)
+        r_l, c_l = np.array(sp_l.get_triplet())
+        targets, weights = [], []
+        for grp, A, b, n_z, Z, Y, starts, basis in self.maps:
+            for start in starts:
+                idx = self.local_to_x(int(start))
+                a, c = idx[r_l], idx[c_l]
+                keep = (a >= 0) & (c >= 0)
+                lo, hi = np.minimum(a, c), np.maximum(a, c)
+                w = np.where((r_l != c_l) & (lo == hi), 2.0, 1.0)
+                targets.append(np.where(keep, lo * self.layout.n_x + hi, -1))
+                weights.append(np.where(keep, w, 0.0))
+        targets = np.concatenate(targets) if targets else np.zeros(0, int)
+        weights = np.concatenate(weights) if weights else np.zeros(0)
+        used = np.unique(targets[targets >= 0])
+        n = self.layout.n_x
+        rows_h, cols_h = used // n, used % n  # (row <= col): upper triangle
+        sp = ca.Sparsity.triplet(n, n, rows_h.tolist(), cols_h.tolist())
+        # position of each (row, col) among sp's non-zeros (column-major)
+        order = np.lexsort((rows_h, cols_h))
+        pos = np.empty(len(used), int)
+        pos[order] = np.arange(len(used))
+        col_of = np.flatnonzero(targets >= 0)
+        row_of = pos[np.searchsorted(used, targets[col_of])]
+        Q = _sparse_sum(row_of, col_of, weights[col_of], (len(used), len(targets)))
+        return sp, Q
 
     def _point_hessian(self, grp: Group):
         """(z, p, w, lam, sigma, basis) -> M_k: chain rule through y = dyn(z), exact or GN."""
