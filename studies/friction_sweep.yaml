@@ -7,5 +7,6 @@ sweep:
   zip:
     friction.enabled: [true, true, true, false]
     friction.c_r: [10.0, 100.0, 1000.0, 100.0]
+    friction.continuation: [[], [30.0], [30.0], []]   # kick.yaml's [30] must stay below c_r
 dashboard:
   enabled: true

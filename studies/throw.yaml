@@ -23,6 +23,7 @@ discretization:
 friction:
   enabled: true
   c_r: 100.0
+  continuation: [10.0]  # solve soft first, then warm at c_r (measured: docs/performance.md)
 criteria:
   - {type: energy, power: signed}
 constraints:

@@ -61,6 +61,30 @@ def test_continuation_on_c_r_ends_on_the_stiff_problem():
     assert staged.criterion <= direct.criterion * 1.01
 
 
+def test_continuation_stages_start_from_the_previous_stage(monkeypatch):
+    """Every stage after the first, and the final solve at c_r, is warm: it receives the previous
+    stage's outcome (x and multipliers), and its c_r is the next value of the schedule."""
+    import motionopt.solve as solve_module
+
+    calls = []
+    real = solve_module.solve
+
+    def spy(*args, **kwargs):
+        out = real(*args, **kwargs)
+        calls.append((kwargs.get("c_r"), kwargs.get("warm"), out, out.iterations))
+        return out
+
+    monkeypatch.setattr(solve_module, "solve", spy)
+    config = study_config("mini_kick", **{"discretization.refinement": {"enabled": False}})
+    config["friction"]["continuation"] = [3.0, 10.0]
+    out, _, _, _ = optimize(build_problem(config), solver=dict(config["solver"]))
+    assert [c[0] for c in calls] == [3.0, 10.0, None]
+    assert calls[0][1] is None
+    assert calls[1][1] is calls[0][2] and calls[2][1] is calls[1][2]
+    assert all(c[2].converged for c in calls)
+    assert out.iterations == sum(c[3] for c in calls)  # the summary counts every stage
+
+
 def test_static_posture_is_stable_and_meets_its_target():
     config = study_config("mini_kick")
     config["motion"]["contacts"] = ["right_foot", "left_foot"]

@@ -14,7 +14,6 @@ import numpy as np
 
 from .problem.build import MotionProblem
 from .problem.nlp import Transcription
-from .problem.scaling import ScaledNLP, hessian_scaling
 from .solution import Solution
 
 _STATUS = {
@@ -156,17 +155,6 @@ WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1
                       "mu_init": 1e-6}
 
 
-def _scaled_nlp(tr: Transcription, functions: dict, scaling: str, x0: np.ndarray, p) -> ScaledNLP:
-    """The NLP IPOPT sees: variables scaled by the objective's curvature at x0 ('hessian', needs
-    the Hessian Function) or as they are ('none')."""
-    D = np.ones(tr.layout.n_x)
-    if scaling == "hessian" and "hess_lag" in functions:
-        D = hessian_scaling(functions["hess_lag"], x0, p, tr.g.numel())
-    elif scaling not in ("hessian", "none"):
-        raise ValueError(f"unknown variable scaling '{scaling}' (known: hessian, none)")
-    return ScaledNLP(tr.x, tr.p, tr.f, tr.g, functions, D)
-
-
 def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = None,
           c_r: float | None = None, options: dict | None = None, cache: dict | None = None,
           progress=None, time_limit: float | None = None, label: str = "",
@@ -182,7 +170,7 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     `extra_points`: refinement points per constraint term (term name -> s values), where that term
     only holds in addition to `s_con` (`Transcription`)."""
     opts = {"hessian": "gauss-newton", "tol": 1e-6, "max_iter": 500, "linear_solver": "mumps",
-            "print_level": 0, "compile": False, "options": {}, "threads": None, "scaling": "none"}
+            "print_level": 0, "compile": False, "options": {}, "threads": None}
     opts.update(options or {})
     t0 = time.perf_counter()
     hessian = opts["hessian"]
@@ -200,30 +188,26 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         ipopt.update(WARM_START_OPTIONS)
     ipopt.update(opts.get("options") or {})
     nlp_opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
-    functions = tr.solver_functions(hessian=ipopt.get("hessian_approximation") != "limited-memory")
+    nlp_opts.update(tr.solver_functions(hessian=ipopt.get("hessian_approximation") != "limited-memory"))
+    if progress is not None:
+        cb = _Progress(tr.layout.n_x, tr.g.numel(), tr.lbg, tr.ubg, progress, label=label)
+        nlp_opts["iteration_callback"] = cb
+    solver = ca.nlpsol("motion", "ipopt", tr.nlp(), nlp_opts)
+    build = time.perf_counter() - t0
     if x0 is None:
         x0 = default_guess(problem) if warm is None else warm.x
     x0 = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
     friction = 1.0 if problem.setup.friction else 0.0
     p = [problem.setup.c_r if c_r is None else c_r, friction]
-    scaled = _scaled_nlp(tr, functions, opts["scaling"], x0, p)
-    nlp_opts.update(scaled.functions)
-    if progress is not None:
-        cb = _Progress(tr.layout.n_x, tr.g.numel(), tr.lbg, tr.ubg, progress, label=label)
-        nlp_opts["iteration_callback"] = cb
-    solver = ca.nlpsol("motion", "ipopt", scaled.nlp, nlp_opts)
-    build = time.perf_counter() - t0
-    args = {"x0": scaled.to_scaled(x0), "p": p, "lbx": scaled.to_scaled(tr.lbx),
-            "ubx": scaled.to_scaled(tr.ubx), "lbg": tr.lbg, "ubg": tr.ubg}
+    args = {"x0": x0, "p": p, "lbx": tr.lbx, "ubx": tr.ubx, "lbg": tr.lbg, "ubg": tr.ubg}
     if warm is not None:
-        lam_x0, args["lam_g0"] = _warm_multipliers(tr, warm)
-        args["lam_x0"] = scaled.bound_multipliers_to_scaled(lam_x0)
+        args["lam_x0"], args["lam_g0"] = _warm_multipliers(tr, warm)
     t1 = time.perf_counter()
     res = solver(**args)
     elapsed = time.perf_counter() - t1
     stats = solver.stats()
     solver_status = stats.get("return_status", "unknown")
-    x = scaled.from_scaled(np.array(res["x"]).ravel())
+    x = np.array(res["x"]).ravel()
     g = np.array(res["g"]).ravel()
     viol = float(np.max(np.concatenate([[0.0], tr.lbg - g, g - tr.ubg]))) if g.size else 0.0
     timing = {k: float(v) for k, v in stats.items() if k.startswith("t_wall_")}
@@ -237,5 +221,5 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         iterations=int(stats.get("iter_count", 0)), solve_seconds=elapsed, build_seconds=build,
         criterion=float(res["f"]), x=x, lam_g=np.array(res["lam_g"]).ravel(),
         solution=solution_from_x(problem, x, tr.s_con), timing=timing, max_violation_points=viol,
-        lam_x=scaled.bound_multipliers_from_scaled(np.array(res["lam_x"]).ravel()), g_keys=tr.row_keys(),
+        lam_x=np.array(res["lam_x"]).ravel(), g_keys=tr.row_keys(),
         extra_points={k: v.copy() for k, v in tr.extra_points.items()})
