@@ -153,6 +153,10 @@ WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1
                       "warm_start_bound_frac": 1e-9, "warm_start_slack_bound_push": 1e-9,
                       "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9,
                       "mu_init": 1e-6}
+# A warm start whose problem has rows the previous one had not (refinement points: violated rows
+# with zero multipliers) starts from a larger barrier parameter. Measured on the first refinement
+# round (docs/performance.md, "Solve"): lift 42 iterations instead of 108, throw 79 instead of 108.
+NEW_ROWS_MU_INIT = 1e-4
 
 
 def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = None,
@@ -186,6 +190,8 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         ipopt["hessian_approximation"] = "limited-memory"
     if warm is not None:
         ipopt.update(WARM_START_OPTIONS)
+        if set(tr.row_keys()) - set(warm.g_keys or []):
+            ipopt["mu_init"] = NEW_ROWS_MU_INIT
     ipopt.update(opts.get("options") or {})
     nlp_opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
     nlp_opts.update(tr.solver_functions(hessian=ipopt.get("hessian_approximation") != "limited-memory"))
