@@ -147,6 +147,84 @@ class WrenchSplit:
         dw = self.weights * (np.linalg.pinv(A) @ delta_base)
         return {c: dw[6 * i:6 * i + 6] for i, c in enumerate(self.contacts)}
 
+    def _blocks(self, qf):
+        import pinocchio as pin
+
+        model, data = self.robot.model, self._data
+        pin.computeJointJacobians(model, data, qf)
+        pin.framesForwardKinematics(model, data, qf)
+        return np.hstack([pin.getFrameJacobian(model, data, self.robot.contacts[c].frame_id,
+                                               pin.LOCAL)[:, :6].T for c in self.contacts])
+
+    def contact_rows(self) -> np.ndarray:
+        """G with G w >= 0 the linear contact limits of all contacts (w stacked, contact frames):
+        fz >= 0, friction pyramid inscribed in the cone (|fx|, |fy| <= mu fz / sqrt 2), CoP in the
+        sole rectangle (px = -(my + z fx) / fz in [-x_neg, x_pos], py = (mx - z fy) / fz in
+        [-y_neg, y_pos], the formula of `limits.local_cop`)."""
+        rows = []
+        for i, c in enumerate(self.contacts):
+            ct = self.robot.contacts[c]
+            sole, m = ct.sole, ct.mu / np.sqrt(2.0)
+            z = sole.z_surf
+            block = np.array([
+                [0, 0, 1, 0, 0, 0],
+                [-1, 0, m, 0, 0, 0], [1, 0, m, 0, 0, 0],
+                [0, -1, m, 0, 0, 0], [0, 1, m, 0, 0, 0],
+                [z, 0, sole.x_pos, 0, 1, 0],       # x_pos fz + my + z fx >= 0
+                [-z, 0, sole.x_neg, 0, -1, 0],     # x_neg fz - my - z fx >= 0
+                [0, z, sole.y_pos, -1, 0, 0],      # y_pos fz - mx + z fy >= 0
+                [0, -z, sole.y_neg, 1, 0, 0],      # y_neg fz + mx - z fy >= 0
+            ], dtype=float)
+            full = np.zeros((9, 6 * len(self.contacts)))
+            full[:, 6 * i:6 * i + 6] = block
+            rows.append(full)
+        return np.vstack(rows)
+
+    def feasible_share(self, qf, base: np.ndarray):
+        """Wrenches (contact frames) of all contacts whose base rows sum to `base`, closest to zero
+        in the least-squares metric of `share`, subject to every contact's limits (`contact_rows`).
+
+        The unconstrained least-squares split when it is inside the limits; otherwise scipy's HiGHS
+        LP decides feasibility (and gives a feasible share), SLSQP then refines it towards the
+        least-squares one (kept only when it stays feasible). Returns (wrenches, feasible): where no
+        distribution satisfies the limits, the least-squares split and False.
+        """
+        from scipy.optimize import linprog, minimize
+
+        A = self._blocks(qf)
+        w0 = self.weights * (np.linalg.pinv(A * self.weights[None, :]) @ base)
+        G = self.contact_rows()
+        tol = 1e-6 * max(1.0, float(np.abs(base).max()))
+
+        def inside(w):
+            return bool(np.all(np.abs(A @ w - base) <= tol) and np.all(G @ w >= -tol))
+
+        if inside(w0):
+            return self._split(w0), True
+        m = len(w0)
+        # LP in (w, u): min sum(u / weights) with -u <= w <= u (a weighted L1 norm of the share).
+        c = np.r_[np.zeros(m), 1.0 / self.weights]
+        eye = np.eye(m)
+        A_ub = np.block([[-G, np.zeros_like(G)], [eye, -eye], [-eye, -eye]])
+        b_ub = np.zeros(A_ub.shape[0])
+        lp = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=np.hstack([A, np.zeros_like(A)]), b_eq=base,
+                     bounds=[(None, None)] * m + [(0, None)] * m, method="highs")
+        if lp.status != 0:
+            return self._split(w0), False
+        x = lp.x[:m]
+        scale = 1.0 / self.weights ** 2
+        res = minimize(lambda w: float(np.sum(scale * w * w)), x, jac=lambda w: 2.0 * scale * w,
+                       method="SLSQP",
+                       constraints=[{"type": "eq", "fun": lambda w: A @ w - base, "jac": lambda w: A},
+                                    {"type": "ineq", "fun": lambda w: G @ w, "jac": lambda w: G}],
+                       options={"maxiter": 200, "ftol": 1e-12})
+        if res.success and inside(res.x):
+            x = res.x
+        return self._split(x), True
+
+    def _split(self, w):
+        return {c: w[6 * i:6 * i + 6] for i, c in enumerate(self.contacts)}
+
     def others_for(self, qf, vf, af, base_ref=None, others_ref=None) -> dict[str, np.ndarray]:
         """Other contacts' wrenches for a state: reference ones plus their share of the change."""
         W = self.base_rows(qf, vf, af)
@@ -177,3 +255,111 @@ def derived_accel_limits(robot, q_samples: np.ndarray) -> np.ndarray:
         m_max = np.maximum(m_max, np.diag(M)[robot.v_index])
     with np.errstate(divide="ignore"):
         return np.where(m_max > 0, robot.actuators.u_max / np.maximum(m_max, 1e-300), np.inf)
+
+
+# ---------------------------------------------------------------------------------------------
+# Stance of a transition: which feet are on the ground, and holding them there
+
+STANCE_HEIGHT_TOL = 2e-3  # m: a sole this close to the support sole's plane is on the ground
+STANCE_ANGLE_TOL = 0.02   # rad: and this close to parallel to it
+STANCE_MATCH_TOL = 1e-3   # m (and rad): the rest posture puts the foot where the motion has it
+
+
+def contact_placements(robot, support, placement, qj) -> dict:
+    """World placements (pinocchio.SE3) of every contact frame of the robot for joint values qj."""
+    import pinocchio as pin
+
+    data = robot.new_data()
+    qf, _, _ = full_state(robot, support, placement, np.asarray(qj, float), np.zeros(robot.n_joints),
+                          np.zeros(robot.n_joints))
+    pin.framesForwardKinematics(robot.model, data, qf)
+    return {name: data.oMf[c.frame_id].copy() for name, c in robot.contacts.items()}
+
+
+def on_ground(support_M, M, *, height_tol=STANCE_HEIGHT_TOL, angle_tol=STANCE_ANGLE_TOL):
+    """(on the ground?, height [m] of M's origin above the support sole's plane, normal angle [rad])."""
+    rel = support_M.actInv(M)
+    n = rel.rotation[:, 2]
+    angle = float(np.arccos(np.clip(n[2], -1.0, 1.0)))
+    height = float(rel.translation[2])
+    return bool(abs(height) <= height_tol and angle <= angle_tol), height, angle
+
+
+def chain_dofs(robot, contact: str, support: str | None) -> list[int]:
+    """Joint indices (into the joint vector) that move `contact`'s frame relative to the support's."""
+    model = robot.model
+    v_to_joint = {int(v): j for j, v in enumerate(robot.v_index)}
+
+    def path(name):
+        jid = model.frames[robot.contacts[name].frame_id].parentJoint
+        return [int(i) for i in model.supports[jid]]
+
+    own = path(contact)
+    shared = set(path(support)) if support is not None else set()
+    dofs = []
+    for jid in own:
+        if jid in shared or model.joints[jid].nv != 1:
+            continue  # universe, free-flyer, or the support's own chain
+        j = v_to_joint.get(int(model.joints[jid].idx_v))
+        if j is not None:
+            dofs.append(j)
+    return dofs
+
+
+def hold_contacts(robot, support, placement, targets: dict, q, qd, qdd, *, tol=1e-10, max_iter=30):
+    """Joint motion with the joints of each held contact recomputed so it stays at its target.
+
+    targets: contact -> world placement (pinocchio.SE3). For every sample, the contact's chain
+    joints (`chain_dofs`) are solved by Newton iterations on log6 of the placement error (local
+    frame), started from the given values; then J_c qd_c = -J_rest v and J_c qdd_c = -(frame
+    acceleration with qdd_c = 0), so the held frame has zero twist and zero acceleration. The same
+    closure as `numeric.close_legs`, without the optimizer's setup. Returns (q, qd, qdd, info) with
+    info[contact] = {"joints", "max_change" (largest change of a joint value), "residual"
+    (largest remaining placement error, log6 norm)}.
+    """
+    import pinocchio as pin
+
+    from ..errors import UserError
+
+    model = robot.model
+    data = model.createData()
+    q, qd, qdd = (np.array(x, dtype=float).copy() for x in (q, qd, qdd))
+    q_in = q.copy()
+    info = {}
+    chains = {c: chain_dofs(robot, c, support) for c in targets}
+    for c, dofs in chains.items():
+        if not dofs:
+            raise UserError(f"contact '{c}' has no joints of its own to hold it in place")
+        info[c] = {"joints": [robot.joint_names[j] for j in dofs], "max_change": 0.0, "residual": 0.0}
+    for k in range(len(q)):
+        qf, vf, af = full_state(robot, support, placement, q[k], qd[k], qdd[k])
+        for c, target in targets.items():
+            dofs = chains[c]
+            fid = robot.contacts[c].frame_id
+            qcols, vcols = robot.q_index[dofs], robot.v_index[dofs]
+            err = np.full(6, np.inf)
+            for _ in range(max_iter):
+                pin.framesForwardKinematics(model, data, qf)
+                err_M = target.actInv(data.oMf[fid])
+                err = pin.log6(err_M).vector
+                if np.max(np.abs(err)) < tol:
+                    break
+                J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)[:, vcols]
+                qf[qcols] -= np.linalg.lstsq(pin.Jlog6(err_M) @ J, err, rcond=None)[0]
+            residual = float(np.linalg.norm(err))
+            if not residual < 1e-6:
+                raise UserError(f"contact '{c}' cannot be held at its stance placement during the "
+                                f"transition (placement error {residual:.2g} at sample {k})")
+            vf[vcols] = 0.0
+            af[vcols] = 0.0
+            J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)
+            Jc = J[:, vcols]
+            vf[vcols] = -np.linalg.lstsq(Jc, J @ vf, rcond=None)[0]
+            pin.forwardKinematics(model, data, qf, vf, af)
+            acc = pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector
+            af[vcols] = -np.linalg.lstsq(Jc, acc, rcond=None)[0]
+            q[k, dofs], qd[k, dofs], qdd[k, dofs] = qf[qcols], vf[vcols], af[vcols]
+            info[c]["residual"] = max(info[c]["residual"], residual)
+    for c, dofs in chains.items():
+        info[c]["max_change"] = float(np.max(np.abs(q[:, dofs] - q_in[:, dofs]))) if len(q) else 0.0
+    return q, qd, qdd, info

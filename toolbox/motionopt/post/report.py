@@ -64,6 +64,7 @@ class PostOptions:
     retime_factors: tuple = (0.5,)
     transitions: bool = True
     rest_posture: object = None
+    transition_contacts: object = "stance"
     transition_velocity_fraction: float = 0.5
     transition_accel_time: float = 0.5
     transition_jerk_time: float = 0.1
@@ -151,14 +152,17 @@ def _transition_physics(robot, reference, tr, at: int, support, others, friction
     others_ref = None
     if others and not robot.floating_base:  # fixed base: hold the motion's end wrenches
         others_ref = {c: np.tile(reference.wrenches[c][at], (len(tr["t"]), 1)) for c in others}
+    dist = {}
     ref = reference_from_states(robot, tr["t"], tr["q"], tr["qd"], tr["qdd"], support=support,
                                 placement=placement, others=others, others_ref=others_ref,
-                                friction=friction, c_r=c_r)
+                                friction=friction, c_r=c_r, distribution="feasible", info=dist)
     out = summary(check_limits(ref, robot, tol=tol))
     if not others:
         out["wrenches"] = "support wrench from the base rows" if robot.floating_base else "none"
     elif robot.floating_base:
-        out["wrenches"] = "whole base wrench shared among the contacts by least squares"
+        out["wrenches"] = ("whole base wrench shared among the contacts: least squares subject to "
+                           "every contact's limits (plain least squares where no such share exists)")
+        out["no_feasible_distribution"] = dist
     else:
         out["wrenches"] = "contact wrenches held at the motion's end values"
     return out
@@ -260,7 +264,78 @@ def post_process(reference, robot, options=None) -> dict:
     return report
 
 
+def _stance(robot, reference, at, rest, support, others, option, dt):
+    """Contacts held on the ground during the transition at end `at` (0 or -1) of the motion.
+
+    option "stance": the motion's contacts plus every other contact of the robot whose sole lies
+    flat on the support sole's plane at that end while the motion is at rest there (the kick's
+    left foot: on the ground before the kick starts); "motion": the motion's contacts only; a list:
+    those contacts (each must be on the ground there). A contact is held only where the rest
+    posture puts it at the same place (a foot elsewhere would need a step). Returns (targets:
+    contact -> world placement, info)."""
+    from .physics import STANCE_MATCH_TOL, contact_placements, on_ground
+
+    if not robot.floating_base:
+        return {}, {"contacts": [c for c in ((support,) if support else ()) + tuple(others)],
+                    "rule": "fixed base: contact wrenches held at the motion's end values"}
+    placement = support_placement(robot, reference, at, support)
+    at_end = contact_placements(robot, support, placement, reference.q[at])
+    at_rest_posture = contact_placements(robot, support, placement, rest)
+    motion_at_rest = bool(np.max(np.abs(reference.qd[at])) <= 1e-6)
+    ground = {}
+    for c in robot.contacts:
+        if c == support:
+            continue
+        flat, height, angle = on_ground(at_end[support], at_end[c])
+        ground[c] = {"on_ground": flat, "height": height, "angle": angle}
+    if option in (None, "stance"):
+        wanted = list(others) + [c for c in robot.contacts if c not in others and c != support
+                                 and ground[c]["on_ground"] and motion_at_rest]
+        rule = ("stance: the motion's contacts and every foot flat on the support sole's plane "
+                f"(within {1e3 * 2e-3:g} mm, 0.02 rad) while the motion is at rest there")
+    elif option == "motion":
+        wanted, rule = list(others), "motion: the motion's own contacts"
+    else:
+        names = [option] if isinstance(option, str) else list(option)
+        for c in names:
+            if c not in robot.contacts:
+                hint = get_close_matches(str(c), list(robot.contacts), n=1)
+                extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+                raise UserError(f"unknown transition contact '{c}' for robot '{robot.name}'{extra}",
+                                field="post.transition_contacts")
+            if c != support and c not in others and not ground[c]["on_ground"]:
+                raise UserError(f"transition contact '{c}' is not on the ground at the motion's "
+                                f"{'start' if at == 0 else 'end'} (height {ground[c]['height']:.3g} m, "
+                                f"normal angle {ground[c]['angle']:.3g} rad)",
+                                field="post.transition_contacts")
+        wanted = [c for c in names if c != support]
+        rule = "given"
+    targets, not_held = {}, {}
+    for c in wanted:
+        rel = at_end[c].actInv(at_rest_posture[c])
+        dist = float(np.linalg.norm(rel.translation))
+        ang = float(np.linalg.norm(pin_log3(rel.rotation)))
+        if c in others or (dist <= STANCE_MATCH_TOL and ang <= STANCE_MATCH_TOL):
+            targets[c] = at_end[c]
+        else:
+            not_held[c] = {"rest_posture_offset": dist, "rest_posture_angle": ang,
+                           "reason": "the rest posture puts this foot elsewhere: a step, not a transition"}
+    info = {"contacts": [support] + list(targets), "rule": rule, "ground": ground}
+    if not_held:
+        info["not_held"] = not_held
+    return targets, info
+
+
+def pin_log3(R):
+    import pinocchio as pin
+
+    return pin.log3(np.asarray(R, dtype=float))
+
+
 def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk_limits, verdict):
+    from .physics import hold_contacts
+    from .ruckig_checks import transition_check
+
     if not opt.transitions:
         return {"status": "skipped", "reason": "transitions disabled"}
     name, rest = _rest_posture(robot, opt.rest_posture)
@@ -277,9 +352,27 @@ def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk
     tr_out = transition(robot, last, rest, limits, rate=rate, tol=opt.tol)
     out = {"status": "ok", "rest_posture": name, "rest": rest}
     for key, tr, at in (("to_start", tr_in, 0), ("from_end", tr_out, -1)):
+        targets, stance = _stance(robot, reference, at, rest, support, others, opt.transition_contacts, dt)
+        if tr["status"] == "ok" and targets:
+            placement = support_placement(robot, reference, at, support)
+            q, qd, qdd, closure = hold_contacts(robot, support, placement, targets, tr["q"], tr["qd"],
+                                                tr["qdd"])
+            held_cols = sorted({robot.joint_index(j) for c in closure.values() for j in c["joints"]})
+            planned = [j for j in range(robot.n_joints) if j not in held_cols]
+            jerk, check = transition_check(robot, tr["t"], q, qd, qdd, limits, opt.tol, columns=planned)
+            # The held legs follow from the closure, not from ruckig: their ratios to the ruckig
+            # design limits are reported, not judged (their robot limits are in `physics`).
+            _, legs = transition_check(robot, tr["t"], q, qd, qdd, limits, opt.tol, columns=held_cols)
+            legs.pop("joint_position", None)
+            legs.pop("ok", None)
+            closure_report = {"design_limit_ratios": legs}
+            tr.update(q=q, qd=qd, qdd=qdd, jerk=jerk, check=check)
+            stance["closure"] = {**closure, **closure_report}
         entry = _strip(tr)
+        entry["stance"] = stance
         if tr["status"] == "ok":
-            entry["physics"] = _transition_physics(robot, reference, tr, at, support, others, friction,
+            held = tuple(targets) if robot.floating_base else others
+            entry["physics"] = _transition_physics(robot, reference, tr, at, support, held, friction,
                                                    c_r, opt.tol)
             entry["ok"] = bool(tr["check"]["ok"] and entry["physics"]["ok"])
         else:

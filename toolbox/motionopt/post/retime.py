@@ -37,22 +37,35 @@ def _interp_wrench(reference, name, s):
 
 def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), others_ref=None,
                           base_ref=None, friction=True, c_r=100.0, moment_length=DEFAULT_MOMENT_LENGTH,
-                          meta=None):
+                          meta=None, distribution="least_squares", info=None):
     """Full Reference of joint states with extra contact wrenches shared by least squares.
 
     others_ref: contact -> (M, 6) wrenches to start from (reference distribution); base_ref: (M, 6)
     base rows of RNEA they balance. Both None: the whole base wrench is shared among the contacts.
+    distribution "feasible" (without others_ref): the whole base wrench shared by the least-squares
+    distribution that keeps every contact inside its limits (`WrenchSplit.feasible_share`), the
+    plain least-squares split at samples where none exists; `info` (a dict) then receives
+    "infeasible_samples" and "infeasible_times".
     """
     other_wrenches = {}
     if others and robot.floating_base:
         split = WrenchSplit(robot, support, others, moment_length)
         other_wrenches = {c: np.zeros((len(t), 6)) for c in others}
+        bad = []
         for k in range(len(t)):
             qf, vf, af = full_state(robot, support, placement, q[k], v[k], a[k])
-            ref_k = {c: others_ref[c][k] for c in others} if others_ref is not None else None
-            w = split.others_for(qf, vf, af, base_ref[k] if base_ref is not None else None, ref_k)
+            if distribution == "feasible" and others_ref is None:
+                w, ok = split.feasible_share(qf, split.base_rows(qf, vf, af))
+                if not ok:
+                    bad.append(k)
+            else:
+                ref_k = {c: others_ref[c][k] for c in others} if others_ref is not None else None
+                w = split.others_for(qf, vf, af, base_ref[k] if base_ref is not None else None, ref_k)
             for c in others:
                 other_wrenches[c][k] = w[c]
+        if info is not None:
+            info["infeasible_samples"] = len(bad)
+            info["infeasible_times"] = [float(t[k]) for k in bad[:20]]
     elif others:
         if others_ref is None:
             raise UserError("a fixed-base motion with extra contacts needs their wrenches")

@@ -38,6 +38,8 @@ import numpy as np
 from .limits import DEFAULT_TOL, worst
 from .resample import sample_period
 
+REST_SNAP = 1e-9  # velocities / accelerations below this fraction of their limit are exactly zero
+
 
 @dataclass(frozen=True)
 class KinematicLimits:
@@ -95,11 +97,11 @@ class KinematicLimits:
 def _state(state, n: int):
     """(q, qd, qdd) from an array (a rest posture) or a mapping with q and optional qd, qdd."""
     if isinstance(state, dict):
-        q = np.asarray(state["q"], dtype=float)
-        qd = np.asarray(state.get("qd", np.zeros(n)), dtype=float)
-        qdd = np.asarray(state.get("qdd", np.zeros(n)), dtype=float)
+        q = np.array(state["q"], dtype=float)  # copies: the caller's arrays stay untouched
+        qd = np.array(state.get("qd", np.zeros(n)), dtype=float)
+        qdd = np.array(state.get("qdd", np.zeros(n)), dtype=float)
     else:
-        q, qd, qdd = np.asarray(state, dtype=float), np.zeros(n), np.zeros(n)
+        q, qd, qdd = np.array(state, dtype=float), np.zeros(n), np.zeros(n)
     for name, arr in (("q", q), ("qd", qd), ("qdd", qdd)):
         if arr.shape != (n,):
             raise ValueError(f"transition state {name} has shape {arr.shape}, expected ({n},)")
@@ -134,6 +136,11 @@ def transition(robot, from_state, to_state, limits: KinematicLimits | dict | Non
     limits = KinematicLimits.for_transitions(robot) if limits is None else KinematicLimits.coerce(limits, n)
     q0, v0, a0 = _state(from_state, n)
     q1, v1, a1 = _state(to_state, n)
+    # A motion at rest to solver precision (|qd| ~ 1e-15) is at rest: ruckig's phase
+    # synchronization needs exact zeros, otherwise it silently falls back to time synchronization
+    # and the rest-to-rest transition leaves the straight line (measured on the lift: 0.045 rad).
+    for arr, lim in ((v0, limits.v_max), (v1, limits.v_max), (a0, limits.a_max), (a1, limits.a_max)):
+        arr[np.abs(arr) <= REST_SNAP * lim] = 0.0
     dt = 1.0 / float(rate)
     base = {"rate": float(rate), "joint_names": list(robot.joint_names),
             "limits": limits.as_dict(robot.joint_names)}
@@ -171,14 +178,39 @@ def transition(robot, from_state, to_state, limits: KinematicLimits | dict | Non
     # The requested states exactly (ruckig reaches them to ~1e-8 at the duration).
     q[0], qd[0], qdd[0] = q0, v0, a0
     q[-1], qd[-1], qdd[-1] = q1, v1, a1
+    jerk, check = transition_check(robot, t, q, qd, qdd, limits, tol)
+    out = {**base, "status": "ok", "message": "", "duration": duration, "t": t, "q": q, "qd": qd,
+           "qdd": qdd, "jerk": jerk, "check": check}
+    if not (np.any(v0) or np.any(a0) or np.any(v1) or np.any(a1)):
+        out["straightness"] = straightness(q, q0, q1)
+    return out
+
+
+def straightness(q, q0, q1) -> float:
+    """Largest distance [rad or m, per joint] of the samples q from the segment q0 -> q1."""
+    d = np.asarray(q1, float) - np.asarray(q0, float)
+    dd = float(d @ d)
+    if dd == 0.0:
+        return float(np.max(np.abs(q - q0))) if len(q) else 0.0
+    lam = ((q - q0) @ d) / dd
+    return float(np.max(np.abs(q - q0 - lam[:, None] * d)))
+
+
+def transition_check(robot, t, q, qd, qdd, limits: KinematicLimits, tol: float = DEFAULT_TOL,
+                     columns=None):
+    """(jerk, check) of a sampled transition: jerk = finite difference of qdd; worst ratios of
+    velocity, acceleration, jerk to `limits` (only the joint indices `columns`, default all: the
+    joints ruckig planned) and of the joint range (all joints), at the samples."""
     jerk = np.zeros_like(q)
-    if m >= 1:
-        jerk[1:] = np.diff(qdd, axis=0) / dt
+    if len(t) >= 2:
+        jerk[1:] = np.diff(qdd, axis=0) / np.diff(t)[:, None]
     names = list(robot.joint_names)
+    cols = np.arange(len(names)) if columns is None else np.asarray(columns, dtype=int)
+    sub = [names[j] for j in cols]
     check = {
-        "velocity": worst(np.abs(qd) / limits.v_max, names, t, tol),
-        "acceleration": worst(np.abs(qdd) / limits.a_max, names, t, tol),
-        "jerk": worst(np.abs(jerk) / limits.j_max, names, t, tol),
+        "velocity": worst(np.abs(qd[:, cols]) / limits.v_max[cols], sub, t, tol),
+        "acceleration": worst(np.abs(qdd[:, cols]) / limits.a_max[cols], sub, t, tol),
+        "jerk": worst(np.abs(jerk[:, cols]) / limits.j_max[cols], sub, t, tol),
     }
     centre = 0.5 * (robot.upper + robot.lower)
     half = 0.5 * (robot.upper - robot.lower)
@@ -186,8 +218,7 @@ def transition(robot, from_state, to_state, limits: KinematicLimits | dict | Non
     for entry in check.values():
         entry.pop("per", None)
     check["ok"] = all(entry["ok"] for entry in check.values())
-    return {**base, "status": "ok", "message": "", "duration": duration, "t": t, "q": q, "qd": qd,
-            "qdd": qdd, "jerk": jerk, "check": check}
+    return jerk, check
 
 
 def finite_differences(t: np.ndarray, q: np.ndarray):
