@@ -112,8 +112,10 @@ def test_toppra_time_optimal_is_the_bang_bang_time(rotor):
     assert res["ok"] and res["feasible"]["ok"] and res["controllable"]["ok"]
     sd_max = T * np.sqrt(U_MAX / (6 * D * J))
     assert res["families"]["torque"]["worst_ratio"] == pytest.approx(1 / sd_max, rel=1e-6)
-    # Derived acceleration limit u_max / J = 400 rad/s^2 is the same bound.
-    assert res["constraints"]["acceleration"]["limits"]["spin"] == pytest.approx(U_MAX / J)
+    # Derived acceleration limit u_max / J = 400 rad/s^2 is the same bound; without real
+    # acceleration limits it is advisory: reported, not one of toppra's constraint families.
+    assert res["advisory"]["acceleration"]["limits"]["spin"] == pytest.approx(U_MAX / J)
+    assert "acceleration" not in res["constraints"] and "acceleration" not in res["families"]
 
 
 def test_toppra_velocity_family_and_voltage_post_check(rotor):
@@ -188,7 +190,7 @@ def test_retime_by_duration_and_bad_arguments(rotor):
 def test_post_report_rotor_is_json_safe(rotor, tmp_path):
     ref = cubic_reference(rotor, 0.5, 0.5)
     report = post_process(ref, rotor, {"rest_posture": [0.0], "toppra_gridpoints": 51})
-    assert report["format"] == "motionopt.post/1"
+    assert report["format"] == "motionopt.post/2"
     assert set(report["verdict"]) >= {"limits", "toppra", "jerk", "retime_0.5", "transition_to_start",
                                       "transition_from_end", "sequence_jerk"}
     assert report["limits"]["ok"] and report["toppra"]["ok"]

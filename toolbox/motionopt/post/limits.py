@@ -171,10 +171,16 @@ def check_limits(reference, robot, *, tol: float = DEFAULT_TOL, unloaded: float 
 
 
 def summary(check: dict) -> dict:
-    """Compact {limit: worst ratio} of a `check_limits` result (contacts as contact.limit)."""
-    out = {k: check[k]["worst_ratio"] for k in ("joint_position", "joint_speed", "torque", "voltage")}
+    """Compact {limit: worst ratio} of a `check_limits` result (contacts as contact.limit), and
+    where: worst_at {limit: {ok, at (joint or contact), time}}."""
+    out, where = {}, {}
+    for k in ("joint_position", "joint_speed", "torque", "voltage"):
+        out[k] = check[k]["worst_ratio"]
+        where[k] = {"ok": check[k]["ok"], "at": check[k]["at"], "time": check[k]["time"]}
     for name, c in check.get("contacts", {}).items():
         for key in ("friction_cone", "cop_x", "cop_y"):
             out[f"{name}.{key}"] = c[key]["worst_ratio"]
+            where[f"{name}.{key}"] = {"ok": c[key]["ok"], "at": name, "time": c[key]["time"]}
         out[f"{name}.min_fz"] = c["unilateral"]["min_fz"]
-    return {"ok": check["ok"], "worst": out}
+        where[f"{name}.min_fz"] = {"ok": c["unilateral"]["ok"], "at": name, "time": c["unilateral"]["time"]}
+    return {"ok": check["ok"], "worst": out, "worst_at": where}

@@ -34,7 +34,9 @@ from .physics import contact_setup, friction_setup, support_placement
 from .resample import sample_period
 from .ruckig_checks import KinematicLimits, chain, check_jerk, transition
 
-FORMAT = "motionopt.post/1"
+# /2: derived acceleration / jerk limits are advisory (toppra.advisory, jerk.advisory, top-level
+# "advisory"), jerk.limit_sources replaces jerk.accel_source, top-level "failures" (docs/post.md).
+FORMAT = "motionopt.post/2"
 
 
 @dataclass(frozen=True)
@@ -43,8 +45,11 @@ class PostOptions:
 
     support, others, friction, c_r: contact setup and friction model (default: reference.meta).
     tol: relative tolerance of every ratio check. toppra: run the toppra check; toppra_gridpoints:
-    at most this many gridpoints; accel_limits: acceleration limits for toppra and the jerk check
-    (None: derived u_max / max M_jj). time_optimal_check: recompute and check the time-optimal
+    at most this many gridpoints; accel_limits, jerk_limits: real acceleration / jerk limits of the
+    robot's controller for toppra and the jerk checks (a number, one per joint, or {joint: value}
+    for every joint; None: none given, the derived u_max / max M_jj and a / jerk_time are reported
+    as advisory and do not count; "derived": the derived ones count; accel_limits False: no
+    acceleration family in toppra). time_optimal_check: recompute and check the time-optimal
     profile. retime_factors: speed factors to retime and re-check. transitions: compute ruckig
     transitions from/to `rest_posture` (a posture name of the robot or joint values; None: the
     robot's first posture, none: skipped). transition_*: velocity fraction of qd_max, time to reach
@@ -60,6 +65,7 @@ class PostOptions:
     toppra: bool = True
     toppra_gridpoints: int = 401
     accel_limits: object = None
+    jerk_limits: object = None
     time_optimal_check: bool = True
     retime_factors: tuple = (0.5,)
     transitions: bool = True
@@ -119,6 +125,90 @@ def write_post_report(path, report: dict) -> Path:
     """Write `report` as JSON to `path` atomically (a crash never leaves half a file)."""
     text = json.dumps(json_safe(report), indent=2, allow_nan=False, sort_keys=False)
     return write_text_atomic(path, text + "\n")
+
+
+def _limit_option(value, robot, name: str, allow_false: bool = False):
+    """A real-limit option as None, "derived", False or a (n,) array > 0; a one-line error else."""
+    field = f"post.{name}"
+    n = robot.n_joints
+    if value is None:
+        return None
+    if value is False and allow_false:
+        return False
+    if isinstance(value, bool):
+        raise UserError(f"{str(value).lower()} is not a limit: give a number, one per joint, "
+                        "{joint: value}, 'derived' or null", field=field)
+    if isinstance(value, str):
+        if value == "derived":
+            return "derived"
+        raise UserError(f"unknown value '{value}': give a number, one per joint, {{joint: value}}, "
+                        f"'derived' or null", field=field)
+    if isinstance(value, dict):
+        unknown = [k for k in value if k not in robot.joint_names]
+        if unknown:
+            hint = get_close_matches(str(unknown[0]), list(robot.joint_names), n=1)
+            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            raise UserError(f"unknown joint '{unknown[0]}' for robot '{robot.name}'{extra}", field=field)
+        missing = [j for j in robot.joint_names if j not in value]
+        if missing:
+            more = f" and {len(missing) - 1} more" if len(missing) > 1 else ""
+            raise UserError(f"no limit for joint '{missing[0]}'{more}: a mapping names every joint "
+                            "(or give one number for all)", field=field)
+        value = [value[j] for j in robot.joint_names]
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise UserError(f"not a number or a list of numbers: {value!r}", field=field) from None
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise UserError(f"needs one number or {n} (one per joint of '{robot.name}'), got {arr.size}",
+                        field=field)
+    bad = np.flatnonzero(~np.isfinite(arr) | (arr <= 0))
+    if bad.size:
+        raise UserError(f"limits must be finite and > 0, got {arr[bad[0]]:g} for joint "
+                        f"'{robot.joint_names[bad[0]]}'", field=field)
+    return arr
+
+
+def _motion_check_limits(robot, reference, opt, accel, toppra_report):
+    """Limits of the motion's jerk checks and which of them count: (KinematicLimits, advisory
+    quantities, limit_sources)."""
+    from .physics import derived_accel_limits
+    from .toppra_checks import DERIVED_ACCEL_SOURCE, _gridpoint_indices
+
+    v = opt.jerk_velocity_fraction * np.asarray(robot.actuators.qd_max, dtype=float)
+    advisory = []
+    sources = {"velocity": {"source": f"{opt.jerk_velocity_fraction:g} qd_max", "counts": True}}
+    if opt.jerk_accel_time is not None:
+        a = v / opt.jerk_accel_time
+        sources["acceleration"] = {"source": f"post option jerk_accel_time: velocity limit / "
+                                             f"{opt.jerk_accel_time:g} s", "counts": True}
+    elif isinstance(accel, np.ndarray):
+        a = accel
+        sources["acceleration"] = {"source": "post option accel_limits", "counts": True}
+    elif accel is False:
+        a = v / 0.25
+        sources["acceleration"] = {"source": "velocity limit / 0.25 s (accel_limits false: none given)",
+                                   "counts": False}
+    else:
+        tp = (toppra_report or {})
+        entry = tp.get("constraints", {}).get("acceleration") or tp.get("advisory", {}).get("acceleration")
+        if entry is not None:
+            a = np.array([entry["limits"][j] for j in robot.joint_names])
+        else:  # toppra skipped: the same derived limits, from the same gridpoints
+            a = derived_accel_limits(robot, reference.q[_gridpoint_indices(len(reference.t),
+                                                                           opt.toppra_gridpoints)])
+        sources["acceleration"] = {"source": DERIVED_ACCEL_SOURCE, "counts": accel == "derived"}
+    if isinstance(opt.jerk_limits, np.ndarray):
+        j = opt.jerk_limits
+        sources["jerk"] = {"source": "post option jerk_limits", "counts": True}
+    else:
+        j = a / opt.jerk_time
+        sources["jerk"] = {"source": f"derived: acceleration limit / {opt.jerk_time:g} s",
+                           "counts": opt.jerk_limits == "derived"}
+    advisory = [k for k, src in sources.items() if not src["counts"]]
+    return KinematicLimits(v, a, j), advisory, sources
 
 
 def _rest_posture(robot, option):
@@ -187,7 +277,17 @@ def post_process(reference, robot, options=None) -> dict:
     from .retime import retime
     from .toppra_checks import check_path_toppra
 
+    from dataclasses import replace
+
     opt = PostOptions.coerce(options)
+    opt = replace(opt, accel_limits=_limit_option(opt.accel_limits, robot, "accel_limits", allow_false=True),
+                  jerk_limits=_limit_option(opt.jerk_limits, robot, "jerk_limits"))
+    for name in ("jerk_time", "jerk_velocity_fraction") + (("jerk_accel_time",) if opt.jerk_accel_time
+                                                           is not None else ()):
+        value = getattr(opt, name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                math.isfinite(value) and value > 0):
+            raise UserError(f"must be a number > 0, got {value!r}", field=f"post.{name}")
     tol = opt.tol
     support, others = contact_setup(reference, robot, opt.support, opt.others)
     friction, c_r = friction_setup(reference, opt.friction, opt.c_r)
@@ -208,30 +308,19 @@ def post_process(reference, robot, options=None) -> dict:
     verdict["limits"] = lim["ok"]
 
     accel = opt.accel_limits
+    tp = None
     if opt.toppra:
         tp = check_path_toppra(reference, robot, support=support, others=others, friction=friction,
                                c_r=c_r, accel_limits=accel, max_gridpoints=opt.toppra_gridpoints,
                                tol=tol, post_check=opt.time_optimal_check)
         report["toppra"] = tp
         verdict["toppra"] = tp["ok"]
-        if accel is None and "acceleration" in tp["constraints"]:
-            accel = np.array([tp["constraints"]["acceleration"]["limits"][j] for j in robot.joint_names])
     else:
         report["toppra"] = {"status": "skipped"}
-    if accel is False:
-        accel = None
 
-    if opt.jerk_accel_time is not None or accel is None:
-        jerk_limits = KinematicLimits.from_robot(robot, velocity_fraction=opt.jerk_velocity_fraction,
-                                                 accel_time=opt.jerk_accel_time or 0.25,
-                                                 jerk_time=opt.jerk_time)
-        jerk_source = "qd_max based"
-    else:
-        jerk_limits = KinematicLimits.from_robot(robot, velocity_fraction=opt.jerk_velocity_fraction,
-                                                 accel=accel, jerk_time=opt.jerk_time)
-        jerk_source = "acceleration limits of the toppra check"
-    jk = check_jerk(reference, jerk_limits, tol=tol)
-    jk["accel_source"] = jerk_source
+    jerk_limits, advisory, sources = _motion_check_limits(robot, reference, opt, accel, tp)
+    jk = check_jerk(reference, jerk_limits, tol=tol, advisory=advisory)
+    jk["limit_sources"] = sources
     report["jerk"] = jk
     verdict["jerk"] = jk["ok"]
 
@@ -241,17 +330,19 @@ def post_process(reference, robot, options=None) -> dict:
                    c_r=c_r, check=False)
         entry = {"factor": r.meta["retime"]["factor"], "requested_factor": float(f),
                  "duration": r.duration, "limits": check_limits(r, robot, tol=tol),
-                 "jerk": check_jerk(r, jerk_limits, tol=tol)}
+                 "jerk": check_jerk(r, jerk_limits, tol=tol, advisory=advisory)}
         entry["ok"] = bool(entry["limits"]["ok"] and entry["jerk"]["ok"])
         verdict[f"retime_{f:g}"] = entry["ok"]
         retimed.append(entry)
     report["retime"] = retimed
 
     report["transitions"] = _transitions(reference, robot, opt, support, others, friction, c_r, dt,
-                                         jerk_limits, verdict)
+                                         jerk_limits, advisory, verdict)
 
     report["verdict"] = verdict
     report["ok"] = bool(all(verdict.values()))
+    report["failures"] = collect_failures(report)
+    report["advisory"] = collect_advisory(report)
     report["notes"] = [
         "ratios: 1 is exactly at the limit; a check passes when its worst ratio <= 1 + tol",
         "toppra's form holds velocity, acceleration, rigid-body torque and dry friction; viscous "
@@ -260,6 +351,8 @@ def post_process(reference, robot, options=None) -> dict:
         "(toppra.time_optimal.post_check)",
         "double support: extra contact wrenches = reference wrenches + least-squares share of the "
         "change of the base wrench (retime, toppra); transitions share the whole base wrench",
+        "advisory: limits derived from others (u_max / max M_jj, a / jerk_time), not the robot's: "
+        "reported with joint, ratio and time, not judged; accel_limits / jerk_limits make real ones count",
     ]
     return report
 
@@ -332,7 +425,8 @@ def pin_log3(R):
     return pin.log3(np.asarray(R, dtype=float))
 
 
-def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk_limits, verdict):
+def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk_limits, advisory,
+                 verdict):
     from .physics import hold_contacts
     from .ruckig_checks import transition_check
 
@@ -382,8 +476,199 @@ def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk
     if tr_in["status"] == "ok" and tr_out["status"] == "ok":
         motion = {"t": reference.t, "q": reference.q}
         seq = chain([tr_in, motion, tr_out], robot.joint_names)
-        js = check_jerk(seq, jerk_limits, tol=opt.tol, hold=True)
+        js = check_jerk(seq, jerk_limits, tol=opt.tol, hold=True, advisory=advisory)
         js["sequence"] = "rest hold + transition + motion + transition + rest hold"
         out["sequence_jerk"] = js
         verdict["sequence_jerk"] = js["ok"]
     return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Why `ok` is false: one flat entry per failing check; advisory (derived) limits; a text summary
+
+JOINT_LIMITS = ("joint_position", "joint_speed", "torque", "voltage")
+CONTACT_LIMITS = ("friction_cone", "cop_x", "cop_y")
+
+
+def _entry(verdict, where, quantity, *, joint=None, contact=None, ratio=None, time=None, note=None):
+    return {"verdict": verdict, "where": where, "quantity": quantity, "joint": joint, "contact": contact,
+            "worst_ratio": ratio, "time": time, "note": note}
+
+
+def _limits_failures(verdict, where, check) -> list:
+    """Entries of a full `check_limits` result."""
+    out = []
+    for key in JOINT_LIMITS:
+        e = check[key]
+        if not e["ok"]:
+            out.append(_entry(verdict, f"{where}.{key}", key, joint=e["at"], ratio=e["worst_ratio"],
+                              time=e["time"]))
+    for name, c in check.get("contacts", {}).items():
+        for key in CONTACT_LIMITS:
+            e = c[key]
+            if not e["ok"]:
+                out.append(_entry(verdict, f"{where}.contacts.{name}.{key}", key, contact=name,
+                                  ratio=e["worst_ratio"], time=e["time"]))
+        u = c["unilateral"]
+        if not u["ok"]:
+            out.append(_entry(verdict, f"{where}.contacts.{name}.unilateral", "unilateral", contact=name,
+                              time=u["time"], note=f"min fz {u['min_fz']:.4g} N (pulls)"))
+    return out
+
+
+def _summary_failures(verdict, where, summ) -> list:
+    """Entries of a `limits.summary` (worst + worst_at)."""
+    out = []
+    for key, at in (summ.get("worst_at") or {}).items():
+        if at["ok"]:
+            continue
+        value = summ["worst"][key]
+        if "." in key:
+            contact, quantity = key.rsplit(".", 1)
+            if quantity == "min_fz":
+                out.append(_entry(verdict, f"{where}.{key}", "unilateral", contact=contact, time=at["time"],
+                                  note=f"min fz {value:.4g} N (pulls)"))
+            else:
+                out.append(_entry(verdict, f"{where}.{key}", quantity, contact=contact, ratio=value,
+                                  time=at["time"]))
+        else:
+            out.append(_entry(verdict, f"{where}.{key}", key, joint=at["at"], ratio=value, time=at["time"]))
+    return out
+
+
+def _kinematic_failures(verdict, where, check) -> list:
+    """Entries of a `check_jerk` / transition check (velocity, acceleration, jerk, joint range)."""
+    if check.get("status") == "too few samples":
+        return [_entry(verdict, where, "samples", note=f"too few samples ({check.get('samples')})")]
+    out = []
+    for key in ("velocity", "acceleration", "jerk", "joint_position"):
+        e = check.get(key)
+        if isinstance(e, dict) and not e.get("ok", True):
+            out.append(_entry(verdict, f"{where}.{key}", key, joint=e["at"], ratio=e["worst_ratio"],
+                              time=e["time"]))
+    return out
+
+
+def _toppra_failures(tp) -> list:
+    out = []
+    for name, fam in tp.get("families", {}).items():
+        if not fam["ok"]:
+            out.append(_entry("toppra", f"toppra.families.{name}", f"{name} family", joint=fam.get("joint"),
+                              ratio=fam["worst_ratio"], time=fam["time"],
+                              note=f"optimized path velocity over the largest one of this family alone "
+                                   f"({fam['bound']} bound); joint: the most loaded there"))
+    for key in ("feasible", "controllable"):
+        e = tp.get(key, {})
+        if not e.get("ok", True):
+            out.append(_entry("toppra", f"toppra.{key}", f"{key} set", ratio=e["worst_ratio"], time=e["time"],
+                              note=f"all families together ({e['bound']} bound, "
+                                   f"{e['outside_gridpoints']} gridpoints outside)"))
+    return out
+
+
+def collect_failures(report: dict) -> list:
+    """Flat list, one entry per failing check: {verdict, where (path in the report), quantity,
+    joint, contact, worst_ratio, time, note}. Every false verdict has at least one entry."""
+    out = []
+    retimed = {f"retime_{r['requested_factor']:g}": r for r in report.get("retime", [])}
+    transitions = report.get("transitions", {})
+    for verdict, ok in report.get("verdict", {}).items():
+        if ok:
+            continue
+        found = []
+        if verdict == "limits":
+            found = _limits_failures(verdict, "limits", report["limits"])
+        elif verdict == "toppra":
+            found = _toppra_failures(report["toppra"])
+        elif verdict == "jerk":
+            found = _kinematic_failures(verdict, "jerk", report["jerk"])
+        elif verdict in retimed:
+            r = retimed[verdict]
+            i = report["retime"].index(r)
+            found = (_limits_failures(verdict, f"retime[{i}].limits", r["limits"])
+                     + _kinematic_failures(verdict, f"retime[{i}].jerk", r["jerk"]))
+        elif verdict.startswith("transition_"):
+            key = verdict[len("transition_"):]
+            tr = transitions.get(key, {})
+            where = f"transitions.{key}"
+            if tr.get("status") != "ok":
+                found = [_entry(verdict, f"{where}.status", "status",
+                                note=f"{tr.get('status')}: {tr.get('message') or 'no transition'}")]
+            else:
+                found = (_kinematic_failures(verdict, f"{where}.check", tr.get("check", {}))
+                         + _summary_failures(verdict, f"{where}.physics", tr.get("physics", {})))
+                n_bad = sum((tr.get("physics", {}).get("no_feasible_distribution") or {}).values()
+                            ) if isinstance(tr.get("physics", {}).get("no_feasible_distribution"), dict) else 0
+                if n_bad:
+                    found.append(_entry(verdict, f"{where}.physics.no_feasible_distribution",
+                                        "no feasible wrench share",
+                                        note=f"{n_bad} samples where no contact-feasible share exists"))
+        elif verdict == "sequence_jerk":
+            found = _kinematic_failures(verdict, "transitions.sequence_jerk", transitions["sequence_jerk"])
+        if not found:
+            found = [_entry(verdict, verdict, "verdict", note="false, no failing entry identified")]
+        out.extend(found)
+    return out
+
+
+def collect_advisory(report: dict) -> list:
+    """Flat list of the advisory checks (derived limits, not judged): {check, where, quantity,
+    joint, worst_ratio, time, within, source}."""
+    out = []
+
+    def add(check, where, quantity, e, source):
+        out.append({"check": check, "where": where, "quantity": quantity, "joint": e.get("at", e.get("joint")),
+                    "worst_ratio": e["worst_ratio"], "time": e["time"], "within": e["within"],
+                    "source": source})
+
+    for name, entry in (report.get("toppra", {}).get("advisory") or {}).items():
+        add("toppra", f"toppra.advisory.{name}.reference", f"{name} (samples)", entry["reference"],
+            entry["source"])
+        add("toppra", f"toppra.advisory.{name}.family", f"{name} family (toppra set)", entry["family"],
+            entry["source"])
+    sources = report.get("jerk", {}).get("limit_sources", {})
+    checks = [("jerk", "jerk", report.get("jerk", {}))]
+    checks += [(f"retime_{r['requested_factor']:g}", f"retime[{i}].jerk", r["jerk"])
+               for i, r in enumerate(report.get("retime", []))]
+    seq = report.get("transitions", {}).get("sequence_jerk")
+    if seq:
+        checks.append(("sequence_jerk", "transitions.sequence_jerk", seq))
+    for check, where, jk in checks:
+        for key, e in (jk.get("advisory") or {}).items():
+            add(check, f"{where}.advisory.{key}", key, e, sources.get(key, {}).get("source"))
+    return out
+
+
+def _fmt(x, spec=".3g"):
+    return "-" if x is None else format(x, spec)
+
+
+def format_post_summary(report: dict) -> str:
+    """Plain-text summary of a post report (post.json content): verdicts, failures, advisory."""
+    ref = report.get("reference", {})
+    lines = [f"post-processing ({report.get('format')}): robot {report.get('robot')}, "
+             f"{_fmt(ref.get('duration'))} s, {ref.get('samples')} samples: "
+             f"{'ok' if report.get('ok') else 'NOT ok'}"]
+    verdicts = report.get("verdict", {})
+    lines.append("verdicts: " + ", ".join(f"{k} {'ok' if v else 'FAIL'}" for k, v in verdicts.items()))
+    to = report.get("toppra", {}).get("time_optimal") or {}
+    if to.get("ratio") is not None:
+        lines.append(f"time-optimal: {_fmt(to['duration'], '.4g')} s, optimized / time-optimal "
+                     f"{_fmt(to['ratio'], '.4g')}")
+    failures = report.get("failures") or []
+    if failures:
+        lines.append(f"failures ({len(failures)}):")
+        for f in failures:
+            who = f["joint"] or f["contact"] or ""
+            at = f" at {_fmt(f['time'], '.4g')} s" if f["time"] is not None else ""
+            ratio = f" ratio {_fmt(f['worst_ratio'], '.4g')}" if f["worst_ratio"] is not None else ""
+            note = f" ({f['note']})" if f.get("note") else ""
+            lines.append(f"  {f['verdict']:<20} {f['quantity']:<30} {who:<22}{ratio}{at}{note}")
+    advisory = report.get("advisory") or []
+    if advisory:
+        lines.append("advisory (derived limits, not judged):")
+        for a in advisory:
+            flag = "within" if a["within"] else "exceeds"
+            lines.append(f"  {a['check']:<20} {a['quantity']:<32} {a['joint'] or '':<22} ratio "
+                         f"{_fmt(a['worst_ratio'], '.4g')} at {_fmt(a['time'], '.4g')} s ({flag})")
+    return "\n".join(lines)

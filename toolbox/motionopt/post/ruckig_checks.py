@@ -38,6 +38,7 @@ import numpy as np
 from .limits import DEFAULT_TOL, worst
 from .resample import sample_period
 
+QUANTITIES = ("velocity", "acceleration", "jerk")
 REST_SNAP = 1e-9  # velocities / accelerations below this fraction of their limit are exactly zero
 
 
@@ -240,7 +241,7 @@ def finite_differences(t: np.ndarray, q: np.ndarray):
 
 
 def check_jerk(reference, limits: KinematicLimits | dict, *, tol: float = DEFAULT_TOL, hold: bool = False,
-               joint_names=None) -> dict:
+               joint_names=None, advisory=()) -> dict:
     """Velocity, acceleration and jerk of the sampled positions against `limits`, segment by segment.
 
     Parameters
@@ -249,14 +250,22 @@ def check_jerk(reference, limits: KinematicLimits | dict, *, tol: float = DEFAUL
     limits : KinematicLimits or {"v_max", "a_max", "j_max"}
     hold : bool
         Hold the first and last sample for 3 periods before and after (the robot at rest around it).
+    advisory : iterable of "velocity" | "acceleration" | "jerk"
+        Quantities whose limits are not the robot's (derived): reported under "advisory" with
+        `within` instead of `ok`, left out of `ok`.
 
     Returns
     -------
     dict
-        {"ok", "tol", "rate", "hold", "velocity", "acceleration", "jerk"}: each with worst_ratio,
-        at (joint), time, index (row of the difference: segment for velocity, sample for the others)
-        and per (joint -> worst ratio).
+        {"ok", "tol", "rate", "hold", "velocity", "acceleration", "jerk", "advisory": {...}}: each
+        with worst_ratio, at (joint), time, index (row of the difference: segment for velocity,
+        sample for the others) and per (joint -> worst ratio); an advisory quantity is under
+        "advisory" instead of at the top.
     """
+    advisory = tuple(advisory)
+    for key in advisory:
+        if key not in QUANTITIES:
+            raise ValueError(f"check_jerk: unknown advisory quantity '{key}' (one of {QUANTITIES})")
     get = (lambda k: reference[k]) if isinstance(reference, dict) else (lambda k: getattr(reference, k))
     t = np.asarray(get("t"), dtype=float)
     q = np.asarray(get("q"), dtype=float)
@@ -278,8 +287,13 @@ def check_jerk(reference, limits: KinematicLimits | dict, *, tol: float = DEFAUL
         "acceleration": worst(np.abs(a) / limits.a_max, names, ta, tol),
         "jerk": worst(np.abs(j) / limits.j_max, names, tj, tol),
         "limits": limits.as_dict(names),
+        "advisory": {},
     }
-    out["ok"] = bool(out["velocity"]["ok"] and out["acceleration"]["ok"] and out["jerk"]["ok"])
+    for key in advisory:
+        entry = out.pop(key)
+        entry["within"] = entry.pop("ok")
+        out["advisory"][key] = entry
+    out["ok"] = bool(all(out[key]["ok"] for key in QUANTITIES if key not in advisory))
     return out
 
 

@@ -8,9 +8,14 @@ interval toppra computes at each gridpoint.
 Constraints, each an independent toppra constraint family (reported separately, then together):
 
 * velocity: |qd_j| <= qd_max_j (`JointVelocityConstraint`);
-* acceleration: |qdd_j| <= a_max_j (`JointAccelerationConstraint`). a_max comes from the
-  `accel_limits` parameter, else `physics.derived_accel_limits`: u_max_j / max_k M_jj(q_k), the
-  acceleration the stall torque gives the joint's subtree alone at the heaviest posture of the path;
+* acceleration: |qdd_j| <= a_max_j (`JointAccelerationConstraint`) with a_max from the
+  `accel_limits` parameter (real limits of the robot or its controller). Without them
+  (`accel_limits=None`) `physics.derived_accel_limits` gives u_max_j / max_k M_jj(q_k), the
+  acceleration the stall torque gives the joint's subtree alone at the heaviest posture of the
+  path. That is not a limit of the robot: it is *advisory*, reported under "advisory" (its own
+  family set, and the worst |qdd_j| / a_max_j at the samples with joint and time) but left out of
+  the feasible / controllable sets and the time-optimal margin. `accel_limits="derived"` makes it
+  count like a real limit;
 * torque: |tau_j| <= u_max_j (`JointTorqueConstraint`) with tau from an inverse-dynamics callable
   inv_dyn(q, qd, qdd) (rigid body; for a free-flyer the base follows from the support contact held
   at rest and the support wrench closes the base rows) plus dry friction u_d sign(qd) (toppra's
@@ -51,10 +56,15 @@ import numpy as np
 
 from .. import numeric
 from ..errors import UserError
-from .limits import DEFAULT_TOL, check_limits, summary
+from .limits import DEFAULT_TOL, check_limits, summary, worst
 from .physics import (DEFAULT_MOMENT_LENGTH, WrenchSplit, contact_setup, derived_accel_limits,
                       friction_setup, full_state, support_inverse_dynamics, support_placement)
 from .resample import const_accel_profile, eval_const_accel, path_of, sample_period
+
+DERIVED_ACCEL_SOURCE = "derived: u_max / max_k M_jj(q_k) (CRBA diagonal along the path)"
+ADVISORY_NOTE = ("advisory: derived from the torque limit and the inertia, not a limit of the robot; "
+                 "reported, not in toppra's constraint sets, the time-optimal margin nor the verdicts "
+                 "(give accel_limits to make acceleration limits count)")
 
 NOT_IN_TOPPRA = [
     "viscous friction u_v qd (linear in sd, toppra's form is in sd^2): checked by Pinocchio numerics "
@@ -172,8 +182,9 @@ def check_path_toppra(reference, robot, inv_dyn=None, *, support=None, others=No
     support, others, friction, c_r
         Contact setup and friction; default from reference.meta (see `physics.contact_setup`).
     vel_limits, accel_limits, torque_limits : array, float, None or False
-        Symmetric limits per joint. None: qd_max, derived (u_max / max M_jj), u_max. False: leave
-        that family out.
+        Symmetric limits per joint. None: qd_max, u_max; for accelerations None means none given:
+        the derived u_max / max M_jj is reported as advisory, outside the sets ("derived": use it
+        as a real limit). False: leave that family out.
     max_gridpoints : int
         The gridpoints are reference samples, evenly thinned to at most this many.
     tol : float
@@ -190,11 +201,14 @@ def check_path_toppra(reference, robot, inv_dyn=None, *, support=None, others=No
     -------
     dict
         {"ok", "tol", "gridpoints", "solver", "parametrizer", "constraints", "families":
-        {velocity|acceleration|torque: set report}, "feasible", "controllable", "time_optimal":
-        {"status", "duration", "optimized_duration", "ratio", "boundary", "post_check"},
-        "not_in_toppra", "notes"}; set reports carry ok, worst_ratio (optimized sd over the largest
-        admissible one), time and gridpoint of the worst point, bound (upper/lower),
-        outside_gridpoints, empty_gridpoints.
+        {velocity|acceleration|torque: set report}, "advisory": {acceleration: {source, limits,
+        note, family: set report, reference: limit entry}} (empty with real acceleration limits),
+        "feasible", "controllable", "time_optimal": {"status", "duration", "optimized_duration",
+        "ratio", "boundary", "post_check"}, "not_in_toppra"}; set reports carry ok, worst_ratio
+        (optimized sd over the largest admissible one), time and gridpoint of the worst point,
+        bound (upper/lower), outside_gridpoints, empty_gridpoints; a family's also joint and
+        joint_ratio: the most loaded joint at that gridpoint (reference value over its limit).
+        Advisory entries say `within` instead of `ok`.
     """
     logger = logging.getLogger("toppra")
     level = logger.level
@@ -227,23 +241,33 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
 
     families = {}
     described = {}
+    advisory = {}
     if vel_limits is not False:
         vlim = _limits_pair(act.qd_max if vel_limits is None else vel_limits, n, "velocity")
         families["velocity"] = [tc.JointVelocityConstraint(vlim)]
         described["velocity"] = {"source": "qd_max" if vel_limits is None else "parameter",
                                  "limits": dict(zip(robot.joint_names, vlim[:, 1].tolist()))}
+    advisory_families = {}
     if accel_limits is not False:
-        if accel_limits is None:
+        if accel_limits is None or (isinstance(accel_limits, str) and accel_limits == "derived"):
             amax = derived_accel_limits(robot, reference.q[idx])
-            source = "derived: u_max / max_k M_jj(q_k) (CRBA diagonal along the path)"
+            source = DERIVED_ACCEL_SOURCE
+        elif isinstance(accel_limits, str):
+            raise UserError(f"acceleration limits must be numbers, 'derived', None or False, got "
+                            f"'{accel_limits}'", field="accel_limits")
         else:
             amax = accel_limits
             source = "parameter"
         alim = _limits_pair(amax, n, "acceleration")
-        families["acceleration"] = [tc.JointAccelerationConstraint(
-            alim, discretization_scheme=tc.DiscretizationType.Interpolation)]
-        described["acceleration"] = {"source": source,
-                                     "limits": dict(zip(robot.joint_names, alim[:, 1].tolist()))}
+        cons = [tc.JointAccelerationConstraint(alim, discretization_scheme=tc.DiscretizationType.Interpolation)]
+        entry = {"source": source, "limits": dict(zip(robot.joint_names, alim[:, 1].tolist()))}
+        if accel_limits is None:  # derived, not a robot limit: reported, not judged
+            advisory_families["acceleration"] = cons
+            entry["note"] = ADVISORY_NOTE
+            advisory = {"acceleration": entry}
+        else:
+            families["acceleration"] = cons
+            described["acceleration"] = entry
     memo = None
     if torque_limits is not False:
         tlim = _limits_pair(act.u_max if torque_limits is None else torque_limits, n, "torque")
@@ -300,10 +324,28 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
         return algo.TOPPRA(constraints, path, gridpoints=gridpoints, solver_wrapper="seidel",
                            parametrizer="ParametrizeConstAccel")
 
-    fam_reports = {}
-    for name, cons in families.items():
-        X = instance(cons).compute_feasible_sets()
-        fam_reports[name] = _set_report(X, times, tol)
+    loads = {"velocity": np.abs(reference.qd[idx]), "acceleration": np.abs(reference.qdd[idx]),
+             "torque": np.abs(reference.tau[idx])}
+    bounds = {name: np.array([entry["limits"][j] for j in robot.joint_names])
+              for name, entry in {**described, **advisory}.items()}
+
+    def family_report(name, cons):
+        rep = _set_report(instance(cons).compute_feasible_sets(), times, tol)
+        # the most loaded joint at the worst gridpoint, by the reference's own value over the limit
+        r = loads[name][rep["gridpoint"]] / bounds[name]
+        j = int(np.argmax(r))
+        rep["joint"], rep["joint_ratio"] = robot.joint_names[j], float(r[j])
+        return rep
+
+    fam_reports = {name: family_report(name, cons) for name, cons in families.items()}
+    for name, cons in advisory_families.items():
+        entry = advisory[name]
+        entry["family"] = family_report(name, cons)
+        entry["family"]["within"] = entry["family"].pop("ok")
+        # every sample of the optimized timing, not only the gridpoints
+        dense = worst(np.abs(reference.qdd) / bounds[name], robot.joint_names, reference.t, tol)
+        dense["within"] = dense.pop("ok")
+        entry["reference"] = dense
 
     everything = [c for cons in families.values() for c in cons]
     inst = instance(everything)
@@ -338,6 +380,7 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
         "discretization": "interpolation",
         "constraints": described,
         "families": fam_reports,
+        "advisory": advisory,
         "feasible": feasible,
         "controllable": {**controllable, "end_set_sd": list(end_set)},
         "time_optimal": timeopt,
