@@ -597,12 +597,13 @@ def collect_failures(report: dict) -> list:
             else:
                 found = (_kinematic_failures(verdict, f"{where}.check", tr.get("check", {}))
                          + _summary_failures(verdict, f"{where}.physics", tr.get("physics", {})))
-                n_bad = sum((tr.get("physics", {}).get("no_feasible_distribution") or {}).values()
-                            ) if isinstance(tr.get("physics", {}).get("no_feasible_distribution"), dict) else 0
-                if n_bad:
+                dist = tr.get("physics", {}).get("no_feasible_distribution") or {}
+                if dist.get("infeasible_samples"):
+                    times = dist.get("infeasible_times") or [None]
                     found.append(_entry(verdict, f"{where}.physics.no_feasible_distribution",
-                                        "no feasible wrench share",
-                                        note=f"{n_bad} samples where no contact-feasible share exists"))
+                                        "no feasible wrench share", time=times[0],
+                                        note=f"{dist['infeasible_samples']} samples where no "
+                                             "contact-feasible share exists (first time given)"))
         elif verdict == "sequence_jerk":
             found = _kinematic_failures(verdict, "transitions.sequence_jerk", transitions["sequence_jerk"])
         if not found:

@@ -164,6 +164,8 @@ def transition(robot, from_state, to_state, limits: KinematicLimits | dict | Non
         result = otg.calculate(inp, traj)
     except RuckigError as exc:
         return {**base, "status": "invalid_input", "message": str(exc).strip(), "duration": None}
+    except ValueError as exc:  # an error code the Python binding's Result enum does not know (-101)
+        return {**base, "status": "ruckig_error", "message": str(exc).strip(), "duration": None}
     if result not in (Result.Working, Result.Finished):
         return {**base, "status": str(result), "message": "ruckig could not compute the transition",
                 "duration": None}
