@@ -14,14 +14,16 @@ Public API (docs/post.md):
   recomputed with Pinocchio;
 - `transition(robot, from_state, to_state, limits)`, `check_jerk(reference, limits)`: ruckig
   transitions and the jerk check;
-- `post_process(reference, robot, options)` -> post.json content; `write_post_report(path, report)`.
+- `post_process(reference, robot, options)` -> post.json content; `write_post_report(path, report)`;
+  `format_post_summary(report)`: verdicts, failures and advisory (derived) limits as text
+  (`python -m motionopt.post post.json`).
 """
 
 from .limits import check_limits
-from .report import PostOptions, json_safe, post_process, write_post_report
+from .report import PostOptions, format_post_summary, json_safe, post_process, write_post_report
 from .retime import retime
 from .ruckig_checks import KinematicLimits, check_jerk, transition
 from .toppra_checks import check_path_toppra
 
 __all__ = ["KinematicLimits", "PostOptions", "check_jerk", "check_limits", "check_path_toppra",
-           "json_safe", "post_process", "retime", "transition", "write_post_report"]
+           "format_post_summary", "json_safe", "post_process", "retime", "transition", "write_post_report"]

@@ -13,6 +13,12 @@
    state back to rest, their physics (Pinocchio, contact wrenches shared by least squares) and the
    jerk check of the whole command sequence transition + motion + transition.
 
+Limits derived from others (acceleration u_max / max M_jj, jerk a / jerk_time) are *advisory*
+unless the options give real ones (`accel_limits`, `jerk_limits`, or "derived" to count them):
+reported with joint, ratio and time ("advisory"), outside toppra's sets and the verdicts.
+`failures` lists every failing check flat (verdict, quantity, joint or contact, worst ratio, time);
+`format_post_summary(report)` (or `python -m motionopt.post post.json`) prints it as text.
+
 It writes nothing: `write_post_report(path, report)` does, atomically. Every number is JSON-safe
 (NaN and infinities become null).
 """
@@ -271,8 +277,8 @@ def post_process(reference, robot, options=None) -> dict:
     Returns
     -------
     dict
-        {"format", "robot", "reference", "options", "ok", "verdict", "limits", "toppra", "jerk",
-        "retime", "transitions", "notes"}; see docs/post.md.
+        {"format", "robot", "reference", "options", "limits", "toppra", "jerk", "retime",
+        "transitions", "verdict", "ok", "failures", "advisory", "notes"}; see docs/post.md.
     """
     from .retime import retime
     from .toppra_checks import check_path_toppra

@@ -6,8 +6,9 @@ the robot's no-load speeds, in the same units for revolute [rad] and prismatic [
 ===================  =========================  ==========================================
 use                  velocity                   acceleration / jerk
 ===================  =========================  ==========================================
-check_jerk (motion)  qd_max                     a = qd_max / 0.25 s (or the toppra check's
-                                                acceleration limits), j = a / 0.05 s
+check_jerk (motion)  qd_max                     a = the accel_limits option, else derived
+                                                u_max / max M_jj (advisory); j = the
+                                                jerk_limits option, else a / 0.05 s (advisory)
 transition (rest)    0.5 qd_max                 a = 0.5 qd_max / 0.5 s, j = a / 0.1 s
 ===================  =========================  ==========================================
 
