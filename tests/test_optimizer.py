@@ -155,3 +155,34 @@ def test_criteria_are_reported_per_term_with_pinocchio_numbers(mini_kick_problem
         {e.name for e in mini_kick_problem.terms.endpoints} | {t.name for t in mini_kick_problem.terms.time_costs}
     assert sum(ver.criteria.values()) == pytest.approx(mini_kick_solution.criterion, rel=1e-9)
     assert set(ver.terms) >= {b.name for b in mini_kick_problem.terms.blocks}
+
+
+def _cop_ratio(problem, sol, n=121) -> float:
+    """Worst centre-of-pressure x of the support sole over the motion, as a fraction of the sole's
+    half-length on its side, from Pinocchio numerics at n instants (verify.PointNumeric)."""
+    from motionopt.verify import PointNumeric
+
+    data = problem.robot.model.createData()
+    sole = problem.robot.contacts[problem.setup.support].sole
+    worst = 0.0
+    for t in np.linspace(0.0, sol.T, n):
+        f = PointNumeric(problem, sol, t, data).wrench(problem.setup.support)
+        px = -(f[4] + sole.z_surf * f[0]) / f[2]
+        worst = max(worst, px / sole.x_pos, -px / sole.x_neg)
+    return worst
+
+
+def test_sole_scale_keeps_the_cop_in_the_shrunk_sole(mini_kick_problem, mini_kick_solution):
+    """contact_stability's sole_scale shrinks the sole the CoP must stay in: with a scale below the
+    unscaled optimum's worst CoP ratio, the new optimum's CoP stays within the scaled sole."""
+    free = _cop_ratio(mini_kick_problem, mini_kick_solution.solution)
+    assert 0.2 < free <= 1.01
+    scale = 0.8 * min(free, 1.0)
+    config = study_config("mini_kick")
+    for c in config["constraints"]:
+        if c["type"] == "contact_stability":
+            c["sole_scale"] = scale
+    problem = build_problem(config)
+    out = solve(problem, np.linspace(0, 1, 13), options=dict(config["solver"]))
+    assert out.status == "converged", out.solver_status
+    assert _cop_ratio(problem, out.solution) <= scale * 1.02  # 2%: between constraint points

@@ -86,6 +86,8 @@ CASES = [
      11, "constraints[1].name", "expected unique names"),
     ("stability contact not in motion", BASE + "constraints:\n  - {type: contact_stability, "
      "contacts: [left_foot]}\n", 10, "constraints[0].contacts[0]", "expected one of: right_foot"),
+    ("sole scale above 1", BASE + "constraints:\n  - {type: contact_stability, sole_scale: 1.5}\n",
+     10, "constraints[0].sole_scale", "1.5"),
     ("override limits not ordered", BASE + "constraints:\n  - {type: joint_limits, overrides: "
      "{left_knee: [1.0, 0.0]}}\n", 10, "constraints[0].overrides.left_knee", "lower < upper"),
     ("unknown constraint type", BASE + "constraints:\n  - {type: joint_limit}\n", 10,

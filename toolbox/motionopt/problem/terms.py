@@ -262,19 +262,23 @@ def _contact_stability(spec, ctx, path, terms):
         contact = ctx.robot.contacts[cname]
         mu = float(spec.get("mu") or contact.mu)
         sole = contact.sole
+        # a margin for the stabilizer (and for the refinement tolerance between points): the CoP
+        # stays in the sole rectangle scaled by sole_scale about the sole frame's origin
+        scale = float(spec.get("sole_scale", 1.0))
+        edges = tuple(scale * e for e in (sole.x_pos, sole.x_neg, sole.y_pos, sole.y_neg))
 
-        def rows(pt, c=cname, mu=mu, sole=sole):
+        def rows(pt, c=cname, mu=mu, z=sole.z_surf, edges=edges):
             f = pt.wrench(c)
             fx, fy, fz, mx, my = f[0], f[1], f[2], f[3], f[4]
-            z = sole.z_surf
+            x_pos, x_neg, y_pos, y_neg = edges
             # CoP: px = -(my + z fx)/fz in [-x_neg, x_pos]; py = (mx - z fy)/fz in [-y_neg, y_pos]
             return ca.vertcat(
                 (fx ** 2 + fy ** 2) / weight - mu ** 2 * fz ** 2 / weight,
                 fz,
-                -(my + z * fx) - sole.x_pos * fz,
-                (my + z * fx) - sole.x_neg * fz,
-                (mx - z * fy) - sole.y_pos * fz,
-                -(mx - z * fy) - sole.y_neg * fz,
+                -(my + z * fx) - x_pos * fz,
+                (my + z * fx) - x_neg * fz,
+                (mx - z * fy) - y_pos * fz,
+                -(mx - z * fy) - y_neg * fz,
             )
 
         lb = np.array([-INF, fz_min, -INF, -INF, -INF, -INF])

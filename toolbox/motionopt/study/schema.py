@@ -346,6 +346,7 @@ class ContactStabilityConstraint(Constraint):
     contacts: Optional[tuple[Name, ...]] = None
     fz_min: NonNegative = 1.0
     mu: Optional[Positive] = None
+    sole_scale: Annotated[float, Field(strict=True, gt=0, le=1, allow_inf_nan=False)] = 1.0  # CoP margin
 
     @model_validator(mode="after")
     def _check(self):
