@@ -55,7 +55,7 @@ constraints:
   - {type: speed_limits}
   - {type: voltage_limits, scale: 0.99}   # 1% margin: the dense check allows 1% between points
   - {type: torque_limits}
-  - {type: contact_stability}
+  - {type: contact_stability, sole_scale: 0.97}   # 3% CoP margin: the dense check allows 1% between points
 solver:
   hessian: exact
   compile: true           # C code of the per-point functions, built once per machine (cache)
