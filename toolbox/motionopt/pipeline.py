@@ -267,7 +267,12 @@ def _downstream(problem, outcome, config, out_dir: Path, summary: dict, progress
         options = {}
         if post_cfg.get("retime_factor"):
             options["retime_factors"] = [float(post_cfg["retime_factor"])]
-        report = post_process(ref, problem.robot, options)
+        unloaded = None  # the robot without the study's extra masses, for the transition into the start
+        if (config.get("motion") or {}).get("extra_masses"):
+            from .model import load_robot
+
+            unloaded = load_robot(config["robot"])
+        report = post_process(ref, problem.robot, options, robot_without_payload=unloaded)
         write_post_report(out_dir / "post.json", report)
         summary["post_ok"] = bool(report.get("ok"))
     except UserError as exc:

@@ -180,19 +180,33 @@ class WrenchSplit:
             rows.append(full)
         return np.vstack(rows)
 
-    def feasible_share(self, qf, base: np.ndarray):
-        """Wrenches (contact frames) of all contacts whose base rows sum to `base`, closest to zero
-        in the least-squares metric of `share`, subject to every contact's limits (`contact_rows`).
+    def feasible_share(self, qf, base: np.ndarray, prefer: dict | None = None):
+        """Wrenches (contact frames) of all contacts whose base rows sum to `base`, closest to a
+        preferred share in the least-squares metric of `share`, subject to every contact's limits
+        (`contact_rows`).
 
-        The unconstrained least-squares split when it is inside the limits; otherwise scipy's HiGHS
-        LP decides feasibility (and gives a feasible share), SLSQP then refines it towards the
-        least-squares one (kept only when it stays feasible). Returns (wrenches, feasible): where no
-        distribution satisfies the limits, the least-squares split and False.
+        The preferred share is the least-squares split of `base` (closest to zero), or, with
+        `prefer` (contact -> (6,) wrench for some of the contacts, e.g. a retimed reference's
+        distribution), those wrenches with the rest of `base` split by least squares among the
+        contacts not in `prefer` (among all when every contact is in it). It is returned as it is
+        when it is inside the limits; otherwise scipy's HiGHS LP decides feasibility (and gives a
+        feasible share), SLSQP then refines it towards the preferred one (kept only when it stays
+        feasible). Returns (wrenches, feasible): where no distribution satisfies the limits, the
+        preferred share and False.
         """
         from scipy.optimize import linprog, minimize
 
         A = self._blocks(qf)
-        w0 = self.weights * (np.linalg.pinv(A * self.weights[None, :]) @ base)
+        w0 = np.zeros(A.shape[1])
+        free = np.ones(A.shape[1], dtype=bool)
+        for i, c in enumerate(self.contacts):
+            if prefer is not None and c in prefer:
+                w0[6 * i:6 * i + 6] = prefer[c]
+                free[6 * i:6 * i + 6] = False
+        if not free.any():
+            free[:] = True
+        wf = self.weights[free]
+        w0[free] += wf * (np.linalg.pinv(A[:, free] * wf[None, :]) @ (base - A @ w0))
         G = self.contact_rows()
         tol = 1e-6 * max(1.0, float(np.abs(base).max()))
 
@@ -202,19 +216,19 @@ class WrenchSplit:
         if inside(w0):
             return self._split(w0), True
         m = len(w0)
-        # LP in (w, u): min sum(u / weights) with -u <= w <= u (a weighted L1 norm of the share).
+        # LP in (w, u): min sum(u / weights) with -u <= w - w0 <= u (weighted L1 distance to w0).
         c = np.r_[np.zeros(m), 1.0 / self.weights]
         eye = np.eye(m)
         A_ub = np.block([[-G, np.zeros_like(G)], [eye, -eye], [-eye, -eye]])
-        b_ub = np.zeros(A_ub.shape[0])
+        b_ub = np.r_[np.zeros(G.shape[0]), w0, -w0]
         lp = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=np.hstack([A, np.zeros_like(A)]), b_eq=base,
                      bounds=[(None, None)] * m + [(0, None)] * m, method="highs")
         if lp.status != 0:
             return self._split(w0), False
         x = lp.x[:m]
         scale = 1.0 / self.weights ** 2
-        res = minimize(lambda w: float(np.sum(scale * w * w)), x, jac=lambda w: 2.0 * scale * w,
-                       method="SLSQP",
+        res = minimize(lambda w: float(np.sum(scale * (w - w0) ** 2)), x,
+                       jac=lambda w: 2.0 * scale * (w - w0), method="SLSQP",
                        constraints=[{"type": "eq", "fun": lambda w: A @ w - base, "jac": lambda w: A},
                                     {"type": "ineq", "fun": lambda w: G @ w, "jac": lambda w: G}],
                        options={"maxiter": 200, "ftol": 1e-12})

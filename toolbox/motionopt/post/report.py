@@ -58,7 +58,10 @@ class PostOptions:
     acceleration family in toppra). time_optimal_check: recompute and check the time-optimal
     profile. retime_factors: speed factors to retime and re-check. transitions: compute ruckig
     transitions from/to `rest_posture` (a posture name of the robot or joint values; None: the
-    robot's first posture, none: skipped). transition_*: velocity fraction of qd_max, time to reach
+    robot's first posture, none: skipped). transition_payload: whether the transition into the
+    start / out of the end carries the study's extra masses ({to_start, from_end} booleans or one
+    boolean for both; default to_start false, from_end true; needs `robot_without_payload`).
+    transition_*: velocity fraction of qd_max, time to reach
     it, jerk time of the transition limits. jerk_*: the same for the motion's jerk check (accel
     time None: use the toppra acceleration limits when available, else 0.25 s).
     """
@@ -77,6 +80,7 @@ class PostOptions:
     transitions: bool = True
     rest_posture: object = None
     transition_contacts: object = "stance"
+    transition_payload: object = None
     transition_velocity_fraction: float = 0.5
     transition_accel_time: float = 0.5
     transition_jerk_time: float = 0.1
@@ -264,7 +268,7 @@ def _transition_physics(robot, reference, tr, at: int, support, others, friction
     return out
 
 
-def post_process(reference, robot, options=None) -> dict:
+def post_process(reference, robot, options=None, *, robot_without_payload=None) -> dict:
     """Every post-processing check of `reference`; the returned dict is the post.json content.
 
     Parameters
@@ -272,7 +276,12 @@ def post_process(reference, robot, options=None) -> dict:
     reference : Reference
         Optimized motion sampled at the controller rate, meta with support/others/friction/c_r.
     robot : RobotModel
+        The robot the motion was optimized for (with the study's extra masses merged in).
     options : PostOptions or mapping, optional
+    robot_without_payload : RobotModel, optional
+        The same robot without the study's extra masses (the pipeline gives it when the study has
+        some): the transitions the `transition_payload` option marks as not carrying are checked
+        on it. None: every transition is checked on `robot`.
 
     Returns
     -------
@@ -287,7 +296,11 @@ def post_process(reference, robot, options=None) -> dict:
 
     opt = PostOptions.coerce(options)
     opt = replace(opt, accel_limits=_limit_option(opt.accel_limits, robot, "accel_limits", allow_false=True),
-                  jerk_limits=_limit_option(opt.jerk_limits, robot, "jerk_limits"))
+                  jerk_limits=_limit_option(opt.jerk_limits, robot, "jerk_limits"),
+                  transition_payload=_payload_option(opt.transition_payload))
+    payload = opt.transition_payload
+    if robot_without_payload is not None:
+        _check_same_robot(robot, robot_without_payload)
     for name in ("jerk_time", "jerk_velocity_fraction") + (("jerk_accel_time",) if opt.jerk_accel_time
                                                            is not None else ()):
         value = getattr(opt, name)
@@ -337,13 +350,15 @@ def post_process(reference, robot, options=None) -> dict:
         entry = {"factor": r.meta["retime"]["factor"], "requested_factor": float(f),
                  "duration": r.duration, "limits": check_limits(r, robot, tol=tol),
                  "jerk": check_jerk(r, jerk_limits, tol=tol, advisory=advisory)}
+        if "no_feasible_distribution" in r.meta["retime"]:
+            entry["no_feasible_distribution"] = r.meta["retime"]["no_feasible_distribution"]
         entry["ok"] = bool(entry["limits"]["ok"] and entry["jerk"]["ok"])
         verdict[f"retime_{f:g}"] = entry["ok"]
         retimed.append(entry)
     report["retime"] = retimed
 
     report["transitions"] = _transitions(reference, robot, opt, support, others, friction, c_r, dt,
-                                         jerk_limits, advisory, verdict)
+                                         jerk_limits, advisory, verdict, robot_without_payload, payload)
 
     report["verdict"] = verdict
     report["ok"] = bool(all(verdict.values()))
@@ -356,11 +371,48 @@ def post_process(reference, robot, options=None) -> dict:
         "reference (limits), the retimed references (retime) and the time-optimal profile "
         "(toppra.time_optimal.post_check)",
         "double support: extra contact wrenches = reference wrenches + least-squares share of the "
-        "change of the base wrench (retime, toppra); transitions share the whole base wrench",
+        "change of the base wrench (toppra; retime: the closest contact-feasible share where that "
+        "one leaves a sole); transitions share the whole base wrench, contact-feasible where possible",
         "advisory: limits derived from others (u_max / max M_jj, a / jerk_time), not the robot's: "
         "reported with joint, ratio and time, not judged; accel_limits / jerk_limits make real ones count",
     ]
     return report
+
+
+PAYLOAD_DEFAULT = {"to_start": False, "from_end": True}
+
+
+def _payload_option(value) -> dict:
+    """transition_payload as {to_start: bool, from_end: bool}; a one-line error for anything else.
+
+    None: the default (the robot walks up to the object empty-handed and returns holding it); one
+    boolean: both transitions; a mapping: the keys it names, the default for the others."""
+    field = "post.transition_payload"
+    if value is None:
+        return dict(PAYLOAD_DEFAULT)
+    if isinstance(value, (bool, np.bool_)):
+        return {k: bool(value) for k in PAYLOAD_DEFAULT}
+    if not isinstance(value, dict):
+        raise UserError(f"expected {{to_start: true|false, from_end: true|false}} or one true|false, "
+                        f"got {value!r}", field=field)
+    out = dict(PAYLOAD_DEFAULT)
+    for key, v in value.items():
+        if key not in PAYLOAD_DEFAULT:
+            hint = get_close_matches(str(key), list(PAYLOAD_DEFAULT), n=1)
+            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            raise UserError(f"unknown key '{key}'{extra}: the keys are to_start, from_end", field=field)
+        if not isinstance(v, (bool, np.bool_)):
+            raise UserError(f"{key} must be true or false, got {v!r}", field=f"{field}.{key}")
+        out[key] = bool(v)
+    return out
+
+
+def _check_same_robot(robot, other):
+    """The payload-free robot must be the same robot (joints, contacts) as the one optimized."""
+    if (list(other.joint_names) != list(robot.joint_names) or set(other.contacts) != set(robot.contacts)
+            or other.floating_base != robot.floating_base):
+        raise UserError(f"the payload-free robot '{other.name}' does not have the joints and contacts "
+                        f"of robot '{robot.name}'", field="post.robot_without_payload")
 
 
 def _stance(robot, reference, at, rest, support, others, option, dt):
@@ -432,7 +484,7 @@ def pin_log3(R):
 
 
 def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk_limits, advisory,
-                 verdict):
+                 verdict, robot_without_payload=None, payload=None):
     from .physics import hold_contacts
     from .ruckig_checks import transition_check
 
@@ -470,10 +522,16 @@ def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk
             stance["closure"] = {**closure, **closure_report}
         entry = _strip(tr)
         entry["stance"] = stance
+        carried = robot_without_payload is None or payload[key]
+        entry["payload"] = {"carried": bool(carried), "robot": (
+            "as given (no payload-free robot: the study's extra masses, if any, are in it)"
+            if robot_without_payload is None else
+            "with the study's extra masses" if carried else "without the study's extra masses")}
         if tr["status"] == "ok":
             held = tuple(targets) if robot.floating_base else others
-            entry["physics"] = _transition_physics(robot, reference, tr, at, support, held, friction,
-                                                   c_r, opt.tol)
+            entry["physics"] = _transition_physics(robot if carried else robot_without_payload,
+                                                   reference, tr, at, support, held, friction, c_r,
+                                                   opt.tol)
             entry["ok"] = bool(tr["check"]["ok"] and entry["physics"]["ok"])
         else:
             entry["ok"] = False
@@ -555,6 +613,17 @@ def _kinematic_failures(verdict, where, check) -> list:
     return out
 
 
+def _share_failures(verdict, where, entry) -> list:
+    """The entry for samples where no contact-feasible wrench share exists (retime, transitions)."""
+    dist = entry.get("no_feasible_distribution") or {}
+    if not dist.get("infeasible_samples"):
+        return []
+    times = dist.get("infeasible_times") or [None]
+    return [_entry(verdict, f"{where}.no_feasible_distribution", "no feasible wrench share", time=times[0],
+                   note=f"{dist['infeasible_samples']} samples where no contact-feasible share exists "
+                        "(first time given)")]
+
+
 def _toppra_failures(tp) -> list:
     out = []
     for name, fam in tp.get("families", {}).items():
@@ -592,7 +661,8 @@ def collect_failures(report: dict) -> list:
             r = retimed[verdict]
             i = report["retime"].index(r)
             found = (_limits_failures(verdict, f"retime[{i}].limits", r["limits"])
-                     + _kinematic_failures(verdict, f"retime[{i}].jerk", r["jerk"]))
+                     + _kinematic_failures(verdict, f"retime[{i}].jerk", r["jerk"])
+                     + _share_failures(verdict, f"retime[{i}]", r))
         elif verdict.startswith("transition_"):
             key = verdict[len("transition_"):]
             tr = transitions.get(key, {})
@@ -602,14 +672,8 @@ def collect_failures(report: dict) -> list:
                                 note=f"{tr.get('status')}: {tr.get('message') or 'no transition'}")]
             else:
                 found = (_kinematic_failures(verdict, f"{where}.check", tr.get("check", {}))
-                         + _summary_failures(verdict, f"{where}.physics", tr.get("physics", {})))
-                dist = tr.get("physics", {}).get("no_feasible_distribution") or {}
-                if dist.get("infeasible_samples"):
-                    times = dist.get("infeasible_times") or [None]
-                    found.append(_entry(verdict, f"{where}.physics.no_feasible_distribution",
-                                        "no feasible wrench share", time=times[0],
-                                        note=f"{dist['infeasible_samples']} samples where no "
-                                             "contact-feasible share exists (first time given)"))
+                         + _summary_failures(verdict, f"{where}.physics", tr.get("physics", {}))
+                         + _share_failures(verdict, f"{where}.physics", tr.get("physics", {})))
         elif verdict == "sequence_jerk":
             found = _kinematic_failures(verdict, "transitions.sequence_jerk", transitions["sequence_jerk"])
         if not found:

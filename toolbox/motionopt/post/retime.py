@@ -38,15 +38,18 @@ def _interp_wrench(reference, name, s):
 def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), others_ref=None,
                           base_ref=None, friction=True, c_r=100.0, moment_length=DEFAULT_MOMENT_LENGTH,
                           meta=None, distribution="least_squares", info=None):
-    """Full Reference of joint states with extra contact wrenches shared by least squares.
+    """Full Reference of joint states with the extra contacts' wrenches shared among the contacts.
 
     others_ref: contact -> (M, 6) wrenches to start from (reference distribution); base_ref: (M, 6)
-    base rows of RNEA they balance. Both None: the whole base wrench is shared among the contacts.
-    distribution "feasible" (without others_ref): the whole base wrench shared by the least-squares
-    distribution that keeps every contact inside its limits (`WrenchSplit.feasible_share`), the
-    plain least-squares split at samples where none exists; `info` (a dict) then receives
-    "infeasible_samples" and "infeasible_times".
+    base rows of RNEA they balance: the others get those wrenches plus their least-squares share of
+    the change of the base wrench (`WrenchSplit.others_for`). Both None: the whole base wrench is
+    shared by least squares. distribution "feasible": that least-squares share is the preferred one
+    of `WrenchSplit.feasible_share`, kept where it is inside every contact's limits, else replaced
+    by the closest share that is (the preferred one at samples where none exists); `info` (a dict)
+    then receives "infeasible_samples" and "infeasible_times" (the first 20).
     """
+    if distribution not in ("least_squares", "feasible"):
+        raise ValueError(f"unknown wrench distribution {distribution!r}")
     other_wrenches = {}
     if others and robot.floating_base:
         split = WrenchSplit(robot, support, others, moment_length)
@@ -54,16 +57,15 @@ def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), o
         bad = []
         for k in range(len(t)):
             qf, vf, af = full_state(robot, support, placement, q[k], v[k], a[k])
-            if distribution == "feasible" and others_ref is None:
-                w, ok = split.feasible_share(qf, split.base_rows(qf, vf, af))
+            ref_k = {c: others_ref[c][k] for c in others} if others_ref is not None else None
+            w = split.others_for(qf, vf, af, base_ref[k] if base_ref is not None else None, ref_k)
+            if distribution == "feasible":
+                w, ok = split.feasible_share(qf, split.base_rows(qf, vf, af), prefer=w)
                 if not ok:
                     bad.append(k)
-            else:
-                ref_k = {c: others_ref[c][k] for c in others} if others_ref is not None else None
-                w = split.others_for(qf, vf, af, base_ref[k] if base_ref is not None else None, ref_k)
             for c in others:
                 other_wrenches[c][k] = w[c]
-        if info is not None:
+        if info is not None and distribution == "feasible":
             info["infeasible_samples"] = len(bad)
             info["infeasible_times"] = [float(t[k]) for k in bad[:20]]
     elif others:
@@ -77,8 +79,12 @@ def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), o
 
 
 def retime_profile(reference, robot, t_rel, s, sd, sdd, *, support=None, others=None, friction=None,
-                   c_r=None, moment_length=DEFAULT_MOMENT_LENGTH, meta=None):
-    """Reference of the reference's path under the timing law s(t) given at times `t_rel` (from 0)."""
+                   c_r=None, moment_length=DEFAULT_MOMENT_LENGTH, meta=None, distribution="feasible",
+                   info=None):
+    """Reference of the reference's path under the timing law s(t) given at times `t_rel` (from 0).
+
+    distribution, info: as in `reference_from_states` (the reference's wrenches plus the
+    least-squares share of the change, kept inside the contacts' limits where possible)."""
     support, others = contact_setup(reference, robot, support, others)
     friction, c_r = friction_setup(reference, friction, c_r)
     path = path_of(reference)
@@ -101,12 +107,14 @@ def retime_profile(reference, robot, t_rel, s, sd, sdd, *, support=None, others=
     return reference_from_states(robot, reference.t[0] + np.asarray(t_rel, float), q, v, a,
                                  support=support, placement=placement, others=others,
                                  others_ref=others_ref, base_ref=base_ref, friction=friction, c_r=c_r,
-                                 moment_length=moment_length, meta=full_meta)
+                                 moment_length=moment_length, meta=full_meta,
+                                 distribution=distribution, info=info)
 
 
 def retime(reference, robot, factor: float | None = None, duration: float | None = None, *,
            rate: float | None = None, support=None, others=None, friction=None, c_r=None,
-           moment_length: float = DEFAULT_MOMENT_LENGTH, check: bool = True, tol: float = DEFAULT_TOL):
+           moment_length: float = DEFAULT_MOMENT_LENGTH, check: bool = True, tol: float = DEFAULT_TOL,
+           distribution: str = "feasible"):
     """The reference's path at speed `factor` (0.5 = half speed) or lasting `duration` [s].
 
     Parameters
@@ -120,6 +128,10 @@ def retime(reference, robot, factor: float | None = None, duration: float | None
         Contact setup and friction model; default from reference.meta.
     moment_length : float
         Length [m] scaling moments against forces in the least-squares wrench sharing.
+    distribution : "feasible" or "least_squares"
+        Double support: the reference's wrenches plus the least-squares share of the change of the
+        base wrench, replaced by the closest contact-feasible share where it leaves a contact's
+        limits ("feasible", `WrenchSplit.feasible_share`); or kept as it is ("least_squares").
     check : bool
         Run `check_limits` on the result and store its summary in meta["retime"]["check"].
 
@@ -127,7 +139,9 @@ def retime(reference, robot, factor: float | None = None, duration: float | None
     -------
     Reference
         Same path, new timing, physics recomputed; meta["retime"] = {factor, requested, duration,
-        source_duration, rate, wrench_sharing, check}.
+        source_duration, rate, wrench_sharing, check}, plus no_feasible_distribution
+        {infeasible_samples, infeasible_times} for a floating base with further contacts and the
+        feasible distribution.
     """
     if (factor is None) == (duration is None):
         raise UserError("retime: give exactly one of factor or duration")
@@ -150,9 +164,16 @@ def retime(reference, robot, factor: float | None = None, duration: float | None
     info = {"factor": f, "requested": {"factor": factor, "duration": duration}, "duration": T_new,
             "source_duration": T, "rate": 1.0 / dt,
             "wrench_sharing": "reference wrenches + least-squares share of the base-wrench change "
-                              f"(moments / {moment_length} m)"}
+                              f"(moments / {moment_length} m)"
+                              + (", the closest contact-feasible share where it leaves a contact's "
+                                 "limits" if distribution == "feasible" else "")}
+    dist = {}
     out = retime_profile(reference, robot, grid, s, f, 0.0, support=support, others=others,
-                         friction=friction, c_r=c_r, moment_length=moment_length, meta={"retime": info})
+                         friction=friction, c_r=c_r, moment_length=moment_length, meta={"retime": info},
+                         distribution=distribution, info=dist)
+    if dist:
+        info = {**info, "no_feasible_distribution": dist}
+        out = out.with_meta(retime=info)
     if check:
         info = {**info, "check": summary(check_limits(out, robot, tol=tol))}
         out = out.with_meta(retime=info)
