@@ -12,7 +12,9 @@ support contact held where the reference had it, torques with friction (meta "fr
 support wrench, centres of pressure, ZMP. Further contacts (double support) keep the reference's
 wrenches plus a least-squares share of the change of the base wrench (`physics.WrenchSplit`):
 slower motions need less dynamic force, and that difference is spread over all feet as evenly as
-the kinematics allow. On a fixed base, extra contact wrenches are kept as they were at that point of
+the kinematics allow; where that share leaves a contact's limits (a CoP outside its sole), the
+closest contact-feasible share replaces it (`WrenchSplit.feasible_share`, as for the transitions),
+and samples where none exists are counted (meta["retime"]["no_feasible_distribution"]). On a fixed base, extra contact wrenches are kept as they were at that point of
 the path. The result is re-checked (`limits.check_limits`) and the verdict stored in
 meta["retime"]["check"].
 """
