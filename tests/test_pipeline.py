@@ -117,3 +117,30 @@ def test_friction_comparison_writes_a_readable_dashboard(tmp_path):
         assert final == pytest.approx(s["joule_losses"], rel=0.02)
     assert summaries["false"]["friction_losses"] == pytest.approx(0.0, abs=1e-9)
     assert summaries["true"]["friction_losses"] > 0.1
+
+
+def test_post_checks_of_the_study_reach_the_post_stage(tmp_path):
+    """post.checks is handed to the post stage: a real acceleration limit far below the motion's
+    accelerations counts in the verdicts (toppra fails), where the derived one is only advisory."""
+    study = tmp_path / "tight.yaml"
+    study.write_text(f"name: tight\nextends: {ROOT / 'studies' / 'mini_kick.yaml'}\n"
+                     "post:\n  checks: {accel_limits: 0.01, transition_payload: false}\n"
+                     "exports: {formats: []}\n")
+    out = tmp_path / "runs"
+    proc = _run(["run", str(study), "--out", str(out)], cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    (point,) = [p for p in out.iterdir() if p.is_dir() and not p.name.startswith(".")]
+    post = json.loads((point / "post.json").read_text())
+    assert set(post["options"]["accel_limits"]) == {0.01}  # one value per joint
+    assert post["verdict"]["toppra"] is False
+    assert any(f["verdict"] == "toppra" for f in post["failures"])
+
+
+def test_unknown_post_check_is_a_one_line_error(tmp_path):
+    study = tmp_path / "typo.yaml"
+    study.write_text(f"name: typo\nextends: {ROOT / 'studies' / 'mini_kick.yaml'}\n"
+                     "post:\n  checks: {accel_limit: 5}\n")
+    proc = _run(["validate", str(study)], cwd=tmp_path)
+    assert proc.returncode != 0
+    assert "post.checks.accel_limit: unknown post option (did you mean 'accel_limits'?)" in proc.stderr
+    assert "Traceback" not in proc.stderr

@@ -264,7 +264,7 @@ def _downstream(problem, outcome, config, out_dir: Path, summary: dict, progress
     try:
         from .post import post_process, write_post_report
 
-        options = {}
+        options = dict(post_cfg.get("checks") or {})
         if post_cfg.get("retime_factor"):
             options["retime_factors"] = [float(post_cfg["retime_factor"])]
         unloaded = None  # the robot without the study's extra masses, for the transition into the start

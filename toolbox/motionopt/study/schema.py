@@ -12,6 +12,7 @@ the offending sub-field, so the loader can point at its line (see `diagnostics.p
 `point_hash(resolved)` is its stable 12-hex identity, used to name result folders.
 """
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -440,6 +441,24 @@ class Post(Model):
     enabled: Bool = True
     rate: Positive = 200.0
     retime_factor: Optional[Positive] = None
+    # options of motionopt.post.post_process (docs/post.md), e.g. accel_limits, jerk_limits,
+    # transition_payload; names checked here, values by the post stage (they need the robot)
+    checks: Map(Any) = Field(default_factory=lambda: FrozenDict())
+
+    @model_validator(mode="after")
+    def _check_names(self):
+        from difflib import get_close_matches
+
+        from ..post.report import PostOptions
+
+        known = sorted(f.name for f in dataclasses.fields(PostOptions)
+                       if f.name not in ("retime_factors",))
+        for key in self.checks:
+            if key not in known:
+                hint = get_close_matches(key, known, n=1)
+                raise field_error(("checks", key), "unknown post option" + (
+                    f" (did you mean '{hint[0]}'?)" if hint else f" (known: {', '.join(known)})"))
+        return self
 
 
 EXPORT_FORMATS = ("csv", "openhrp", "fmu2", "fmu3")
