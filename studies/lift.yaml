@@ -63,5 +63,8 @@ solver:
   time_limit: 3600
 post:
   rate: 200.0
+  # holding 8 kg, the return to half-sitting at the default transition speed (half of qd_max,
+  # reached in 0.5 s) overloads arm_left_4 and tips the CoP out of the soles: return slower
+  checks: {transition_velocity_fraction: 0.25, transition_accel_time: 1.0}
 exports:
   formats: [csv, fmu2]
