@@ -91,26 +91,43 @@ def close_legs(robot: RobotModel, setup, qj, vj, aj, *, tol: float = 1e-12, max_
                                     ca.DM(target.rotation), ca.DM(target.translation))).ravel()
         if np.all(np.isfinite(start)):
             q[qcols] = start
-        for _ in range(max_iter):
-            pin.framesForwardKinematics(model, data, q)
-            err_M = target.actInv(data.oMf[fid])
-            err = pin.log6(err_M).vector
-            if np.max(np.abs(err)) < tol:
-                break
-            J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)[:, vcols]
-            q[qcols] -= np.linalg.solve(pin.Jlog6(err_M) @ J, err)
-        else:
+        converged, err = hold_frame(model, data, q, v, a, fid, target, qcols, vcols, tol=tol,
+                                    max_iter=max_iter)
+        if not converged:
             raise UserError(f"the leg closing contact '{contact}' cannot reach it "
                             f"(placement error {np.max(np.abs(err)):.2g} after {max_iter} iterations)")
-        v[vcols] = 0.0
-        a[vcols] = 0.0
-        J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
-        Jc = J[:, vcols]
-        v[vcols] = -np.linalg.solve(Jc, J @ v)
-        pin.forwardKinematics(model, data, q, v, a)
-        a[vcols] = -np.linalg.solve(Jc, pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector)
         qj[dofs], vj[dofs], aj[dofs] = q[qcols], v[vcols], a[vcols]
     return qj, vj, aj
+
+
+def hold_frame(model, data, q, v, a, fid: int, target, qcols, vcols, *, tol: float, max_iter: int):
+    """Hold frame `fid` at the world placement `target` (pinocchio.SE3) by moving the joints at
+    q[qcols] / v[vcols] (in place): Newton iterations on log6 of the placement error (local frame,
+    least squares, so a redundant chain works too), then J_c qd_c = -J_rest v and
+    J_c qdd_c = -(frame acceleration with qdd_c = 0), so the frame has zero twist and zero
+    acceleration. Returns (converged to max |log6| < tol, the last log6 error)."""
+    import pinocchio as pin
+
+    err = np.full(6, np.inf)
+    converged = False
+    for _ in range(max_iter):
+        pin.framesForwardKinematics(model, data, q)
+        err_M = target.actInv(data.oMf[fid])
+        err = pin.log6(err_M).vector
+        if np.max(np.abs(err)) < tol:
+            converged = True
+            break
+        J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)[:, vcols]
+        q[qcols] -= np.linalg.lstsq(pin.Jlog6(err_M) @ J, err, rcond=None)[0]
+    v[vcols] = 0.0
+    a[vcols] = 0.0
+    J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
+    Jc = J[:, vcols]
+    v[vcols] = -np.linalg.lstsq(Jc, J @ v, rcond=None)[0]
+    pin.forwardKinematics(model, data, q, v, a)
+    acc = pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector
+    a[vcols] = -np.linalg.lstsq(Jc, acc, rcond=None)[0]
+    return converged, err
 
 
 def contact_fext(robot: RobotModel, data, wrenches: dict[str, np.ndarray]):

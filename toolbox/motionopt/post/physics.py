@@ -326,15 +326,12 @@ def hold_contacts(robot, support, placement, targets: dict, q, qd, qdd, *, tol=1
     targets: contact -> world placement (pinocchio.SE3). For every sample, the contact's chain
     joints (`chain_dofs`) are solved by Newton iterations on log6 of the placement error (local
     frame), started from the given values; then J_c qd_c = -J_rest v and J_c qdd_c = -(frame
-    acceleration with qdd_c = 0), so the held frame has zero twist and zero acceleration. The same
-    closure as `numeric.close_legs`, without the optimizer's setup. Returns (q, qd, qdd, info) with
+    acceleration with qdd_c = 0), so the held frame has zero twist and zero acceleration: the same
+    closure as `numeric.close_legs` (`numeric.hold_frame`), without the optimizer's setup.
+    Returns (q, qd, qdd, info) with
     info[contact] = {"joints", "max_change" (largest change of a joint value), "residual"
     (largest remaining placement error, log6 norm)}.
     """
-    import pinocchio as pin
-
-    from ..errors import UserError
-
     model = robot.model
     data = model.createData()
     q, qd, qdd = (np.array(x, dtype=float).copy() for x in (q, qd, qdd))
@@ -351,27 +348,12 @@ def hold_contacts(robot, support, placement, targets: dict, q, qd, qdd, *, tol=1
             dofs = chains[c]
             fid = robot.contacts[c].frame_id
             qcols, vcols = robot.q_index[dofs], robot.v_index[dofs]
-            err = np.full(6, np.inf)
-            for _ in range(max_iter):
-                pin.framesForwardKinematics(model, data, qf)
-                err_M = target.actInv(data.oMf[fid])
-                err = pin.log6(err_M).vector
-                if np.max(np.abs(err)) < tol:
-                    break
-                J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)[:, vcols]
-                qf[qcols] -= np.linalg.lstsq(pin.Jlog6(err_M) @ J, err, rcond=None)[0]
+            _, err = numeric.hold_frame(model, data, qf, vf, af, fid, target, qcols, vcols, tol=tol,
+                                        max_iter=max_iter)
             residual = float(np.linalg.norm(err))
             if not residual < 1e-6:
                 raise UserError(f"contact '{c}' cannot be held at its stance placement during the "
                                 f"transition (placement error {residual:.2g} at sample {k})")
-            vf[vcols] = 0.0
-            af[vcols] = 0.0
-            J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)
-            Jc = J[:, vcols]
-            vf[vcols] = -np.linalg.lstsq(Jc, J @ vf, rcond=None)[0]
-            pin.forwardKinematics(model, data, qf, vf, af)
-            acc = pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector
-            af[vcols] = -np.linalg.lstsq(Jc, acc, rcond=None)[0]
             q[k, dofs], qd[k, dofs], qdd[k, dofs] = qf[qcols], vf[vcols], af[vcols]
             info[c]["residual"] = max(info[c]["residual"], residual)
     for c, dofs in chains.items():
