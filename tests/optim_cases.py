@@ -5,6 +5,8 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
+import numpy as np
+
 from motionopt.study.loader import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
@@ -35,7 +37,6 @@ def hessians(tr, x, p, lam_f, lam_g):
     """(own, reference) dense upper triangles of the Lagrangian Hessian of a Transcription: its
     own hess_lag Function and casadi's AD Hessian of lam_f f + lam_g . g."""
     import casadi as ca
-    import numpy as np
 
     lf, lg = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", tr.g.numel())
     lag = lf * tr.f + ca.dot(lg, tr.g)
@@ -60,3 +61,14 @@ def rotor_config(D=1.0, T=0.5, n_coef=9, n_int=201) -> dict:
         "constraints": [{"type": "joint_limits"}, {"type": "speed_limits"}],
         "solver": {"hessian": "exact", "compile": False, "tol": 1e-10, "max_iter": 100},
     }
+
+
+def rest_to_rest_cubic(D, T, n):
+    """(t, q, qd, qdd) of the cubic q = D (3 tau^2 - 2 tau^3), tau = t / T: rest to rest over D in
+    T, peak acceleration 6 D / T^2, as (n, 1) arrays (one joint)."""
+    t = np.linspace(0.0, T, n)
+    tau = t / T
+    q = D * (3 * tau ** 2 - 2 * tau ** 3)
+    v = D * 6 * (tau - tau ** 2) / T
+    a = D * (6 - 12 * tau) / T ** 2
+    return t, q[:, None], v[:, None], a[:, None]

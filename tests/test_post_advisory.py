@@ -21,6 +21,8 @@ from motionopt.post import check_path_toppra, post_process, write_post_report
 from motionopt.post.__main__ import main as summary_main
 from motionopt.post.report import collect_failures, format_post_summary
 
+from optim_cases import rest_to_rest_cubic
+
 J = 0.05
 U_MAX = 20.0
 DERIVED = U_MAX / J  # 400 rad/s^2
@@ -40,12 +42,8 @@ def pushed(rotor):
 
 
 def cubic(D, T, n=N):
-    t = np.linspace(0.0, T, n)
-    tau = t / T
-    q = D * (3 * tau ** 2 - 2 * tau ** 3)
-    v = D * 6 * (tau - tau ** 2) / T
-    a = D * (6 - 12 * tau) / T ** 2
-    return t, q[:, None], v[:, None], a[:, None]
+    """The rest-to-rest cubic on this file's N samples."""
+    return rest_to_rest_cubic(D, T, n)
 
 
 def peak_accel(D, T):

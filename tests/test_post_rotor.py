@@ -17,6 +17,8 @@ from motionopt.model import load_robot
 from motionopt.post import check_limits, check_path_toppra, post_process, retime, write_post_report
 from motionopt.post.resample import HermitePath, const_accel_profile, uniform_grid
 
+from optim_cases import rest_to_rest_cubic as cubic
+
 J = 0.05
 U_MAX = 20.0
 QD_MAX = 20.0
@@ -25,15 +27,6 @@ QD_MAX = 20.0
 @pytest.fixture(scope="module")
 def rotor():
     return load_robot("rotor")
-
-
-def cubic(D, T, n):
-    t = np.linspace(0.0, T, n)
-    tau = t / T
-    q = D * (3 * tau ** 2 - 2 * tau ** 3)
-    v = D * 6 * (tau - tau ** 2) / T
-    a = D * (6 - 12 * tau) / T ** 2
-    return t, q[:, None], v[:, None], a[:, None]
 
 
 def cubic_reference(robot, D=0.5, T=0.5, n=101):
