@@ -141,12 +141,12 @@ def default_threads() -> int:
 IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mumps_mem_percent": 10}
 
 
-def _warm_multipliers(tr: Transcription, warm: SolveOutcome) -> tuple[np.ndarray, np.ndarray]:
-    """(lam_x0, lam_g0) from a previous outcome of the same problem: rows with the same key keep
-    their multiplier, new rows (added constraint points) start at zero."""
+def _warm_multipliers(tr: Transcription, warm: SolveOutcome, keys: list) -> tuple[np.ndarray, np.ndarray]:
+    """(lam_x0, lam_g0) from a previous outcome of the same problem: rows with the same key
+    (`keys`: tr.row_keys()) keep their multiplier, new rows (added constraint points) start at 0."""
     lam_x = np.zeros(tr.layout.n_x) if warm.lam_x is None else np.asarray(warm.lam_x, float)
     old = dict(zip(warm.g_keys or [], warm.lam_g))
-    return lam_x, np.array([old.get(k, 0.0) for k in tr.row_keys()])
+    return lam_x, np.array([old.get(k, 0.0) for k in keys])
 
 
 WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
@@ -181,6 +181,7 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     threads = int(opts["threads"] or default_threads())
     tr = Transcription(problem, s_con, hessian=hessian, compile=bool(opts["compile"]), cache=cache,
                        threads=threads, extra_points=extra_points)
+    keys = tr.row_keys()  # one per row of g: carries multipliers between transcriptions
     ipopt = {"tol": float(opts["tol"]), "max_iter": int(opts["max_iter"]),
              "linear_solver": opts["linear_solver"], "print_level": int(opts["print_level"]),
              "sb": "yes", **IPOPT_DEFAULTS}
@@ -190,7 +191,7 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         ipopt["hessian_approximation"] = "limited-memory"
     if warm is not None:
         ipopt.update(WARM_START_OPTIONS)
-        if set(tr.row_keys()) - set(warm.g_keys or []):
+        if set(keys) - set(warm.g_keys or []):
             ipopt["mu_init"] = NEW_ROWS_MU_INIT
     ipopt.update(opts.get("options") or {})
     nlp_opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
@@ -207,7 +208,7 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     p = [problem.setup.c_r if c_r is None else c_r, friction]
     args = {"x0": x0, "p": p, "lbx": tr.lbx, "ubx": tr.ubx, "lbg": tr.lbg, "ubg": tr.ubg}
     if warm is not None:
-        args["lam_x0"], args["lam_g0"] = _warm_multipliers(tr, warm)
+        args["lam_x0"], args["lam_g0"] = _warm_multipliers(tr, warm, keys)
     t1 = time.perf_counter()
     res = solver(**args)
     elapsed = time.perf_counter() - t1
@@ -227,5 +228,5 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         iterations=int(stats.get("iter_count", 0)), solve_seconds=elapsed, build_seconds=build,
         criterion=float(res["f"]), x=x, lam_g=np.array(res["lam_g"]).ravel(),
         solution=solution_from_x(problem, x, tr.s_con), timing=timing, max_violation_points=viol,
-        lam_x=np.array(res["lam_x"]).ravel(), g_keys=tr.row_keys(),
+        lam_x=np.array(res["lam_x"]).ravel(), g_keys=keys,
         extra_points={k: v.copy() for k, v in tr.extra_points.items()})
