@@ -29,6 +29,16 @@ Variants (names for --variants):
   gn           Gauss-Newton Hessian (no dynamics curvature)
   lbfgs        IPOPT's limited-memory Hessian, exact first derivatives
   sx           exact Hessian, interpreted SX (casadi's virtual machine, no compiler)
+  pipeline     the study as `motionopt run` optimizes it (pipeline.optimize: continuation, then
+               refinement rounds until the dense check passes); *stages* lists every solve's
+               iterations; function and IPOPT columns are the last solve's
+  pipeline-mu6 the same with refinement rounds started at mu 1e-6 (solve.NEW_ROWS_MU_INIT 1e-4)
+  negcurv, objscale, noscale, mu0.01, pivot-amd, pivot-qamd, mumps-noscale
+               IPOPT settings on the direct solve: neg_curv_test_tol 1e-4, obj_scaling_factor
+               0.1, nlp_scaling_method none, mu_init 0.01, mumps_pivot_order 0 / 6, MUMPS scaling
+               off
+  <variant>@a+b  the variant with the friction continuation [a, b] instead of the study's
+               (e.g. exact@10+30; exact@none is direct)
   fd           baseline: IPOPT's finite-difference Jacobian and gradient (of the compiled f, g)
                with the limited-memory Hessian
 
@@ -75,6 +85,23 @@ VARIANTS = {
     "gn": {"hessian": "gauss-newton", "compile": True},
     "lbfgs": {"hessian": "limited-memory", "compile": True},
     "sx": {"hessian": "exact", "compile": False},
+    # the study as `motionopt run` optimizes it: continuation, then refinement rounds
+    "pipeline": {"hessian": "exact", "compile": True, "pipeline": True},
+    "pipeline-mu6": {"hessian": "exact", "compile": True, "pipeline": True, "new_rows_mu": 1e-6},
+    # IPOPT settings tried on the direct solve (docs/performance.md)
+    "negcurv": {"hessian": "exact", "compile": True, "direct": True,
+                "ipopt": {"neg_curv_test_tol": 1e-4}},
+    "objscale": {"hessian": "exact", "compile": True, "direct": True,
+                 "ipopt": {"obj_scaling_factor": 0.1}},
+    "noscale": {"hessian": "exact", "compile": True, "direct": True,
+                "ipopt": {"nlp_scaling_method": "none"}},
+    "mu0.01": {"hessian": "exact", "compile": True, "direct": True, "ipopt": {"mu_init": 0.01}},
+    "pivot-amd": {"hessian": "exact", "compile": True, "direct": True,
+                  "ipopt": {"mumps_pivot_order": 0}},
+    "pivot-qamd": {"hessian": "exact", "compile": True, "direct": True,
+                   "ipopt": {"mumps_pivot_order": 6}},
+    "mumps-noscale": {"hessian": "exact", "compile": True, "direct": True,
+                      "ipopt": {"mumps_scaling": 0, "mumps_permuting_scaling": 0}},
     "fd": {"hessian": "limited-memory", "compile": True,
            "ipopt": {"jacobian_approximation": "finite-difference-values",
                      "gradient_approximation": "finite-difference-values"}},
@@ -99,9 +126,11 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
 
     from motionopt.posture import resolve_postures
 
-    spec = VARIANTS[variant]
+    spec = variant_spec(variant)
     config = study_config(study)
     config["motion"].update(spec.get("motion", {}))
+    if "continuation" in spec:
+        config["friction"]["continuation"] = spec["continuation"]
     config, _ = resolve_postures(config)  # postures the study solves (lift)
     problem = build_problem(config)
     s_con = np.linspace(0.0, 1.0, int(config["discretization"]["constraint_points"]))
@@ -128,6 +157,20 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     sys0 = resource.getrusage(resource.RUSAGE_SELF).ru_stime
     t0 = time.perf_counter()
     stages = []
+    if spec.get("pipeline"):
+        import motionopt.solve as solve_module
+        from motionopt.pipeline import optimize
+
+        if "new_rows_mu" in spec:
+            solve_module.NEW_ROWS_MU_INIT = spec["new_rows_mu"]
+        out2, ver, rounds, _ = optimize(problem, solver={**options, "time_limit": time_limit},
+                                        cache=cache)
+        per_solve = out2.timing["solve_iterations"]
+        rec = _record(study, variant, problem, out, out2, [out2], build, threads, first,
+                      time.perf_counter() - t0,
+                      resource.getrusage(resource.RUSAGE_SELF).ru_stime - sys0)
+        rec.update({"stages": per_solve, "rounds": rounds, "dense": ver.max_violation})
+        return rec
     if first is None and not spec.get("direct"):
         # the study's friction continuation, as `motionopt run` solves it (pipeline.continuation)
         from motionopt.pipeline import continuation
@@ -142,6 +185,13 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     wall = time.perf_counter() - t0
     system = resource.getrusage(resource.RUSAGE_SELF).ru_stime - sys0
     runs = stages + [out2]  # every timed solve: the continuation stages, then the study's c_r
+    return _record(study, variant, problem, out, out2, runs, build, threads, first, wall, system)
+
+
+def _record(study, variant, problem, out, out2, runs, build, threads, first, wall, system) -> dict:
+    """The printed record: sums over `runs` (the timed solves; for `pipeline` the outcome
+    already holds the sums of iterations and solve time, its function times are the last
+    solve's)."""
     funcs = {k: sum(o.timing.get(f"t_wall_{k}", 0.0) for o in runs) for k in FUNCTIONS}
     solve_s = sum(o.solve_seconds for o in runs)
     return {"study": study, "variant": variant, "status": out2.status, "solver_status": out2.solver_status,
@@ -158,6 +208,19 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
             "system": system}
 
 
+def variant_spec(name: str) -> dict:
+    """VARIANTS[name], or for 'base@a+b' (e.g. exact@10+30, exact@none) the base variant with the
+    friction continuation schedule [a, b] (none: []) instead of the study's."""
+    base, _, schedule = name.partition("@")
+    if base not in VARIANTS:
+        raise KeyError(base)
+    spec = dict(VARIANTS[base])
+    if schedule:
+        spec["continuation"] = ([] if schedule == "none"
+                                else [float(v) for v in schedule.split("+")])
+    return spec
+
+
 def _child(args) -> int:
     rec = run_variant(args.study, args.variant, args.threads, args.linear_solver, args.max_iter,
                       args.time_limit)
@@ -169,9 +232,9 @@ def _spawn(study, variant, args) -> dict:
     env = dict(os.environ)
     env.setdefault("OMP_NUM_THREADS", "1")        # MUMPS / OpenBLAS: no spinning threads
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
-    env.update(VARIANTS[variant].get("env", {}))
+    env.update(variant_spec(variant).get("env", {}))
     tmp = None
-    if VARIANTS[variant].get("cold"):
+    if variant_spec(variant).get("cold"):
         tmp = tempfile.TemporaryDirectory(prefix="motionopt-bench-")
         env["MOTIONOPT_CACHE_DIR"] = tmp.name
     cmd = [sys.executable, __file__, "--child", "--study", study, "--variant", variant,
@@ -234,7 +297,12 @@ def main(argv=None) -> int:
         return _child(args)
     studies = ["mini_kick", "kick"] if args.quick else [s for s in args.studies.split(",") if s]
     variants = ["exact", "lbfgs"] if args.quick else [v for v in args.variants.split(",") if v]
-    unknown = [v for v in variants if v not in VARIANTS]
+    unknown = []
+    for v in variants:
+        try:
+            variant_spec(v)
+        except (KeyError, ValueError):
+            unknown.append(v)
     if unknown:
         parser.error(f"unknown variant(s) {', '.join(unknown)}; known: {', '.join(VARIANTS)}")
     print(machine_facts("casadi", compiler=True))

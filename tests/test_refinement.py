@@ -83,6 +83,7 @@ def test_continuation_stages_start_from_the_previous_stage(monkeypatch):
     assert calls[1][1] is calls[0][2] and calls[2][1] is calls[1][2]
     assert all(c[2].converged for c in calls)
     assert out.iterations == sum(c[3] for c in calls)  # the summary counts every stage
+    assert out.timing["solve_iterations"] == [c[3] for c in calls]
 
 
 def test_static_posture_is_stable_and_meets_its_target():

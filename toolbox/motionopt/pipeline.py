@@ -66,6 +66,8 @@ def continuation(problem, s_con, *, solver: dict, cache: dict, x0=None, progress
 
 def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
     """Continuation on c_r, then refinement rounds; returns (outcome, verification, rounds, s_con).
+    The outcome's iterations and solve_seconds are the sums over every solve;
+    timing["solve_iterations"] lists each solve's iterations (continuation stages, then rounds).
 
     s_con is the constraint grid (linspace of `constraint_points`), the same in every round: a
     refinement round adds the dense points where a per-point term was violated to that term only
@@ -80,8 +82,7 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
     started = time.perf_counter()
     stages = continuation(problem, s_con, solver=solver, cache=cache, x0=warm_x, progress=progress,
                           time_limit=time_limit)
-    total_iter = sum(o.iterations for o in stages)
-    total_time = sum(o.solve_seconds for o in stages)
+    solves = [(o.iterations, o.solve_seconds) for o in stages]  # every IPOPT run, in order
     x = stages[-1].x if stages else warm_x
     stage = stages[-1] if stages and stages[-1].converged else None
     refine = disc.get("refinement") or {}
@@ -95,8 +96,7 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
                     label=f"[round {rounds}] " if rounds else "", extra_points=extra or None,
                     warm=(previous[0] if refine.get("warm_start", True) else None)
                     if previous is not None else stage)
-        total_iter += out.iterations
-        total_time += out.solve_seconds
+        solves.append((out.iterations, out.solve_seconds))
         if previous is not None and not out.converged:
             # a refinement round that fails keeps the last converged solution and its check
             print(f"refinement round {rounds} did not converge ({out.solver_status}); keeping round "
@@ -125,7 +125,9 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
         previous = (out, ver, extra)
         extra = {**extra, **{k: np.union1d(extra.get(k, []), v) for k, v in new.items()}}
         rounds += 1
-    out.iterations, out.solve_seconds = total_iter, total_time
+    out.iterations = sum(n for n, _ in solves)
+    out.solve_seconds = sum(t for _, t in solves)
+    out.timing["solve_iterations"] = [n for n, _ in solves]  # continuation stages, then rounds
     return out, ver, rounds, s_con
 
 

@@ -154,8 +154,9 @@ WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1
                       "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9,
                       "mu_init": 1e-6}
 # A warm start whose problem has rows the previous one had not (refinement points: violated rows
-# with zero multipliers) starts from a larger barrier parameter. Measured on the first refinement
-# round (docs/performance.md, "Solve"): lift 42 iterations instead of 108, throw 79 instead of 108.
+# with zero multipliers) starts from a larger barrier parameter. Measured (docs/performance.md,
+# "Solve", variants pipeline / pipeline-mu6): the first refinement round takes 79 instead of 108
+# iterations on the throw, 60 instead of 93 on the lift (whose total is higher: two more rounds).
 NEW_ROWS_MU_INIT = 1e-4
 
 
