@@ -115,6 +115,7 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
     stages = continuation(problem, s_con, solver=solver, cache=cache, x0=warm_x, progress=progress,
                           time_limit=time_limit, phases=phases)
     solves = [(o.iterations, o.solve_seconds) for o in stages]  # every IPOPT run, in order
+    queued = sum(o.timing.get("optimized_queued", 0) for o in stages)  # quick libraries in use
     x = stages[-1].x if stages else warm_x
     stage = stages[-1] if stages and stages[-1].converged else None
     refine = disc.get("refinement") or {}
@@ -131,6 +132,7 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
                            warm=(previous[0] if refine.get("warm_start", True) else None)
                            if previous is not None else stage)
         solves.append((out.iterations, out.solve_seconds))
+        queued += out.timing.get("optimized_queued", 0)
         if previous is not None and not out.converged:
             # a refinement round that fails keeps the last converged solution and its check
             announce(progress or sys.stderr, "refinement",
@@ -160,6 +162,7 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
         previous = (out, ver, extra)
         extra = {**extra, **{k: np.union1d(extra.get(k, []), v) for k, v in new.items()}}
         rounds += 1
+    out.timing["optimized_queued"] = queued  # libraries used quick, their optimized build queued
     out.iterations = sum(n for n, _ in solves)
     out.solve_seconds = sum(t for _, t in solves)
     out.timing["solve_iterations"] = [n for n, _ in solves]  # continuation stages, then rounds
@@ -277,12 +280,28 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
             **ver.energy,
         }
         _downstream(problem, outcome, config, out_dir, summary, progress, phases)
+        _start_background_build(outcome, progress)
         summary["phases"] = phases.rounded()
         summary["total_seconds"] = round(time.perf_counter() - t0, 3)
         write_text_atomic(out_dir / "result.json", json.dumps(summary, indent=2, default=float))
         return summary
     finally:
         progress.close()
+
+
+def _start_background_build(outcome, progress) -> None:
+    """When this run used quick (-O0) libraries, start their optimized build in the background now
+    that the run is done (problem.background_build; during the run it would share the cores)."""
+    if not outcome.timing.get("optimized_queued"):
+        return
+    from .cache import cache_dir
+    from .phases import announce
+    from .problem.background_build import start
+
+    pid = start(cache_dir("codegen"))
+    if pid is not None:
+        announce(progress, "compile", f"optimized build of the compiled code started in the background "
+                 f"(pid {pid}, nice 19, a few CPU minutes once per machine): later runs solve faster")
 
 
 def _describe_build(config: dict) -> str:

@@ -229,7 +229,8 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     viol = float(np.max(np.concatenate([[0.0], tr.lbg - g, g - tr.ubg]))) if g.size else 0.0
     timing = {k: float(v) for k, v in stats.items() if k.startswith("t_wall_")}
     timing.update({"build_symbolic": tr.timing["symbolic"], "build_compile": tr.timing["compile"],
-                   "libraries_built": tr.timing["libraries_built"], "threads": threads})
+                   "libraries_built": tr.timing["libraries_built"], "threads": threads,
+                   "optimized_queued": tr.timing.get("optimized_queued", 0)})
     # iterations whose step needed a Hessian perturbation (inertia correction: extra factorizations)
     reg = (stats.get("iterations") or {}).get("regularization_size") or []
     timing["regularized_iterations"] = int(sum(1 for r in reg if r > 0))

@@ -271,17 +271,9 @@ class Transcription:
             announce(self.progress, "compile", f"none needed: {len(loads)} librar"
                      f"{'y' if len(loads) == 1 else 'ies'} of generated C already built (once per "
                      f"machine, cached in {loads[0][2].parent})")
-        if self._queued:
-            from ..cache import cache_dir
-            from ..phases import announce
-            from .background_build import start
-
-            pid = start(cache_dir("codegen"))
-            self.timing["background_build"] = pid
-            if pid is not None:
-                announce(self.progress, "compile", f"optimized build of {self._queued} librar"
-                         f"{'y' if self._queued == 1 else 'ies'} started in the background (pid {pid}, "
-                         "nice 19, once per machine): later runs solve faster")
+        # optimized builds queued for the background (started by the caller when its run ends:
+        # `background_build.start`; during the run it would share the cores with the solve)
+        self.timing["optimized_queued"] = self.timing.get("optimized_queued", 0) + self._queued
         for key, names, path in loads:
             self.cache[key] = {n: load_external(n, path) for n in names}
         self.timing["symbolic"] += sym
