@@ -61,7 +61,15 @@ def continuation(problem, s_con, *, solver: dict, cache: dict, x0=None, progress
                     time_limit=_remaining(time_limit, started), label=f"[c_r={c_r:g}] ", warm=warm)
         stages.append(out)
         x, warm = out.x, (out if out.converged else None)
+        problem = relinearize(problem, out)
     return stages
+
+
+def relinearize(problem, outcome, forced=()):
+    """The problem with its linearized terms (self-collision) about `outcome`'s solution."""
+    from .geometry.constraint import relinearized
+
+    return relinearized(problem, outcome.solution, forced)
 
 
 def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
@@ -80,14 +88,19 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
     cache = {} if cache is None else cache
     time_limit = float(solver.get("time_limit") or 0) or None
     started = time.perf_counter()
+    if warm_x is not None:
+        problem = relinearize_x(problem, warm_x, s_con)
     stages = continuation(problem, s_con, solver=solver, cache=cache, x0=warm_x, progress=progress,
                           time_limit=time_limit)
     solves = [(o.iterations, o.solve_seconds) for o in stages]  # every IPOPT run, in order
+    if stages:
+        problem = relinearize(problem, stages[-1])
     x = stages[-1].x if stages else warm_x
     stage = stages[-1] if stages and stages[-1].converged else None
     refine = disc.get("refinement") or {}
     tol = float(refine.get("tolerance", 0.01))
     extra: dict = {}  # term name -> refinement points (off s_con) of that term
+    forced: list = []  # collision pairs the dense check found too close (names)
     rounds = 0
     previous = None
     while True:
@@ -107,6 +120,11 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
         x = out.x
         ver = verify(problem, out.solution, dense_factor=int(disc.get("dense_factor", 10)),
                      tol=tol, dyn_function=cache.get("dyn"))
+        # collision pairs too close on the dense grid join the active set; the next solve is
+        # linearized about this one
+        new_pairs = sorted(set(ver.too_close_pairs) - set(forced))
+        forced = sorted(set(forced) | set(ver.too_close_pairs))
+        next_problem = relinearize(problem, out, forced)
         if progress is not None:
             print(f"dense check: worst violation {ver.max_violation:.3g} "
                   f"({', '.join(f'{k} {v:.2g}' for k, v in ver.families.items() if v > 0) or 'none'})",
@@ -116,19 +134,30 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
                 or rounds >= int(refine.get("max_rounds", 3))):
             break
         new = refinement_points(problem, ver, s_con, extra, tol)
-        if not new:
+        if not new and not new_pairs:
             break
         if progress is not None:
             print(f"refinement round {rounds + 1}: "
-                  + ", ".join(f"{k} +{len(v)} points" for k, v in new.items()),
+                  + ", ".join([f"{k} +{len(v)} points" for k, v in new.items()]
+                              + ([f"self_collision +{len(new_pairs)} pairs"] if new_pairs else [])),
                   file=progress, flush=True)
         previous = (out, ver, extra)
+        problem = next_problem
         extra = {**extra, **{k: np.union1d(extra.get(k, []), v) for k, v in new.items()}}
         rounds += 1
     out.iterations = sum(n for n, _ in solves)
     out.solve_seconds = sum(t for _, t in solves)
     out.timing["solve_iterations"] = [n for n, _ in solves]  # continuation stages, then rounds
+    out.problem = problem  # the problem the outcome solved (its linearized terms included)
     return out, ver, rounds, s_con
+
+
+def relinearize_x(problem, x, s_con):
+    """The problem linearized about a decision vector (a warm start)."""
+    from .geometry.constraint import relinearized
+    from .solve import solution_from_x
+
+    return relinearized(problem, solution_from_x(problem, x, s_con))
 
 
 def refinement_points(problem, ver, s_con, extra: dict, tol: float) -> dict:

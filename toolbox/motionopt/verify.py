@@ -104,6 +104,8 @@ class Verification:
     dynamics_residual: float = 0.0
     energy: dict = field(default_factory=dict)
     n_dense: int = 0
+    too_close_pairs: list = field(default_factory=list)  # collision pairs below their margin
+    min_self_distance: dict = field(default_factory=dict)  # distance [m], pair, s on the dense grid
 
     @property
     def max_violation(self) -> float:
@@ -139,13 +141,23 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
     for b in terms.blocks:
         if b.family == "contact_closure":  # an equality of the formulation, not a limit: see drift
             continue
+        if b.family == "self_collision":  # the truth: coal distances of every candidate pair
+            from .geometry.constraint import dense_check
+
+            check = dense_check(problem, b, [pt.q_full for pt in points], s_dense, tol)
+            _record(out, b.family, check.violations, tol, b.name, points=check.refine)
+            out.too_close_pairs = sorted(set(out.too_close_pairs) | check.too_close)
+            d, pair, s = check.minimum
+            out.min_self_distance = {"distance": d, "pair": pair, "s": s}
+            continue
         if b.at:
             pts = [(PointNumeric(problem, sol, a * sol.T), a) for a in b.at]
         else:
             pts = list(zip(points, s_dense))
         vals = []
         for pt, s in pts:
-            g = np.array(_numeric(b.expr(pt))).ravel()
+            value = b.expr(pt, b.params(float(s))) if b.n_params else b.expr(pt)
+            g = np.array(_numeric(value)).ravel()
             vals.append((_violation(g, b.lb, b.ub, b.limit).max() if g.size else 0.0, s))
         _record(out, b.family, vals, tol, b.name)
     # contact drift of extra contacts (metres; closure equality is a family too)
@@ -185,13 +197,15 @@ def _scalar(x) -> float:
     return float(np.asarray(_numeric(x), dtype=float).reshape(-1)[0])
 
 
-def _record(out: Verification, family: str, vals: list, tol: float, name: str):
+def _record(out: Verification, family: str, vals: list, tol: float, name: str, points=None):
+    """Worst violation of a term and where; `points` (default: where it exceeds tol) are where
+    refinement would add rows."""
     worst, at = max(vals, key=lambda vs: vs[0], default=(0.0, None))
     out.families[family] = max(out.families.get(family, 0.0), float(worst))
     if name not in out.terms or worst > out.terms[name]:
         out.terms[name] = float(worst)
         out.terms_at[name] = None if at is None else float(at)
-    bad = [s for v, s in vals if v > tol]
+    bad = [s for v, s in vals if v > tol] if points is None else list(points)
     if bad:
         out.worst_points.setdefault(family, []).extend(bad)
 

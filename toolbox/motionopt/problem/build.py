@@ -46,7 +46,8 @@ class MotionProblem:
 class _Context:
     """What term builders may ask: names -> ids with FieldErrors, reference placements."""
 
-    def __init__(self, robot, setup, convex_hull, initial_q, final_q):
+    def __init__(self, robot, setup, convex_hull, initial_q, final_q, config=None):
+        self.config = config or {}
         self.robot = robot
         self.setup = setup
         self.convex_hull = convex_hull
@@ -54,6 +55,8 @@ class _Context:
         self.final_q = final_q
         self.joint_bounds = (robot.lower.copy(), robot.upper.copy())
         self._data = robot.model.createData()
+        self.linearization = None  # geometry.constraint.Linearization: the trajectory to linearize about
+        self.forced_pairs = ()     # collision pairs the dense check found too close (always active)
 
     def frame(self, name, path) -> int:
         if not isinstance(name, str) or not self.robot.model.existFrame(name):
@@ -222,7 +225,7 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
         driven={d: float(q_init[robot.q_index[d]]) for d in setup.driven_dofs},
     )
 
-    ctx = _Context(robot, setup, bool(disc.get("convex_hull_limits", True)), q_init, q_final)
+    ctx = _Context(robot, setup, bool(disc.get("convex_hull_limits", True)), q_init, q_final, config)
     terms = Terms()
     for k, spec in enumerate(config.get("criteria") or []):
         kind = spec.get("type")

@@ -34,7 +34,9 @@ class Group:
     """Points sharing one per-point function. `rows` lists (block, offset, size) within g_k.
 
     `extra`: sorted names of the per-point blocks evaluated here only because these are refinement
-    points of theirs (empty at constraint points, where every per-point block holds)."""
+    points of theirs (empty at constraint points, where every per-point block holds).
+    `separate`: a group of one `Block.separate` block (kinematic rows in Functions of their own, so
+    changing that block recompiles only them); its functions never evaluate the dynamics."""
 
     s: np.ndarray
     w: np.ndarray
@@ -43,13 +45,29 @@ class Group:
     blocks: list
     endpoints: list
     extra: tuple = ()
+    separate: bool = False
     n_g: int = 0
     rows: list = field(default_factory=list)
 
     @property
     def signature(self) -> tuple:
-        """What is evaluated at the group's points: the key of its per-point Functions."""
-        return (self.con, self.instant, self.extra)
+        """What is evaluated at the group's points: the key of its per-point Functions (a
+        block's `key` tells apart two contents of a block of the same name)."""
+        keys = tuple(b.key for b in self.blocks if b.key)
+        if self.separate:
+            return ("separate", self.blocks[0].name, keys)
+        return (self.con, self.instant, self.extra) + ((keys,) if keys else ())
+
+    @property
+    def n_params(self) -> int:
+        """Per-point constants of the group's blocks (`Block.params`), after (c_r, friction)."""
+        return sum(b.n_params for b in self.blocks)
+
+    def params(self) -> np.ndarray:
+        """(n_params, N) the blocks' per-point constants at the group's points."""
+        cols = [np.concatenate([np.asarray(b.params(float(s)), float).ravel()
+                                for b in self.blocks if b.n_params] or [np.zeros(0)]) for s in self.s]
+        return np.array(cols, float).T.reshape(self.n_params, len(self.s))
 
 
 def _sparse_sum(rows, cols, vals, shape) -> ca.DM:
@@ -114,36 +132,63 @@ def make_groups(problem: MotionProblem, s_int: np.ndarray, s_con: np.ndarray,
             raise ValueError(f"refinement points for '{name}' outside [0, 1]")
         for s in pts:
             point(min(max(float(s), 0.0), 1.0))["extra"].add(name)
+    separate = {b.name: b for b in terms.blocks if b.separate}
     by_sig: dict = {}
+    own: dict = {name: [] for name in separate}  # separate block -> its points
     for p in sorted(points.values(), key=lambda p: p["s"]):
-        extra = () if p["con"] else tuple(sorted(p["extra"]))
+        for name in separate:
+            if p["con"] or name in p["extra"]:
+                own[name].append(p["s"])
+        extra = () if p["con"] else tuple(sorted(set(p["extra"]) - set(separate)))
+        if not (p["con"] or extra or p["inst"] is not None or p["w"]):
+            continue  # a refinement point of separate blocks only
         sig = (p["con"], None if p["inst"] is None else key(p["inst"]), extra)
         by_sig.setdefault(sig, []).append(p)
     groups = []
     for (con, inst, extra), pts in by_sig.items():
-        blocks = [b for b in terms.blocks if (b.at is None and (con or b.name in extra))
-                  or (inst is not None and b.at and any(abs(a - inst) < _KEY for a in b.at))]
+        blocks = [b for b in terms.blocks if not b.separate and (
+                  (b.at is None and (con or b.name in extra))
+                  or (inst is not None and b.at and any(abs(a - inst) < _KEY for a in b.at)))]
         endpoints = [e for e in terms.endpoints if inst is not None and abs(e.s - inst) < _KEY]
-        g = Group(s=np.array([p["s"] for p in pts]), w=np.array([p["w"] for p in pts]), con=con,
-                  instant=inst, blocks=blocks, endpoints=endpoints, extra=extra)
-        off = 0
-        for b in blocks:
-            g.rows.append((b, off, len(b.lb)))
-            off += len(b.lb)
-        g.n_g = off
-        groups.append(g)
+        groups.append(_with_rows(Group(s=np.array([p["s"] for p in pts]),
+                                       w=np.array([p["w"] for p in pts]), con=con, instant=inst,
+                                       blocks=blocks, endpoints=endpoints, extra=extra)))
+    for name, pts in own.items():
+        if pts:
+            groups.append(_with_rows(Group(s=np.array(pts), w=np.zeros(len(pts)), con=False,
+                                           instant=None, blocks=[separate[name]], endpoints=[],
+                                           separate=True)))
     return groups
 
 
-def _point_outputs(problem: MotionProblem, pt: PointSymbols, group: Group, w):
-    """(objective contribution, constraint rows) at one point, as SX."""
+def _with_rows(g: Group) -> Group:
+    off = 0
+    for b in g.blocks:
+        g.rows.append((b, off, len(b.lb)))
+        off += len(b.lb)
+    g.n_g = off
+    return g
+
+
+def _point_outputs(problem: MotionProblem, pt: PointSymbols, group: Group, w, pp):
+    """(objective contribution, constraint rows) at one point, as SX; `pp`: the group's per-point
+    constants (each block with `n_params` reads its slice)."""
     terms = problem.terms
-    f_t = sum((it.weight * it.expr(pt) for it in terms.integrands if it.per_time), ca.SX(0))
-    f_s = sum((it.weight * it.expr(pt) for it in terms.integrands if not it.per_time), ca.SX(0))
-    obj = w * (pt.T * f_t + f_s)
+    obj = ca.SX(0)
+    if not group.separate:
+        f_t = sum((it.weight * it.expr(pt) for it in terms.integrands if it.per_time), ca.SX(0))
+        f_s = sum((it.weight * it.expr(pt) for it in terms.integrands if not it.per_time), ca.SX(0))
+        obj = w * (pt.T * f_t + f_s)
     for e in group.endpoints:
         obj = obj + e.weight * e.expr(pt)
-    g = ca.vertcat(*[ca.vec(b.expr(pt)) for b in group.blocks]) if group.blocks else ca.SX(0, 1)
+    rows, off = [], 0
+    for b in group.blocks:
+        if b.n_params:
+            rows.append(ca.vec(b.expr(pt, pp[off:off + b.n_params])))
+            off += b.n_params
+        else:
+            rows.append(ca.vec(b.expr(pt)))
+    g = ca.vertcat(*rows) if rows else ca.SX(0, 1)
     return obj, g
 
 
@@ -166,10 +211,14 @@ def _sparsity_text(sp: ca.Sparsity) -> str:
 
 def _tag(group: Group) -> str:
     """Stable Function name part of a group signature."""
+    if group.separate:  # term names need not be C names: a digest of the signature
+        return "sep_" + content_hash(*map(str, group.signature), length=10)
     at = "" if group.instant is None else "_at_" + f"{group.instant:.9f}".rstrip("0").rstrip(".").replace(".", "_")
     # refinement points of some blocks: a digest of their names (term names need not be C names)
     ref = "_ref_" + content_hash(*group.extra, length=10) if group.extra else ""
-    return ("con" if group.con else "int") + at + ref
+    keys = group.signature[3:]
+    blocks = "_k_" + content_hash(*map(str, keys), length=10) if keys else ""
+    return ("con" if group.con else "int") + at + ref + blocks
 
 
 class Transcription:
@@ -211,6 +260,7 @@ class Transcription:
         self.groups = make_groups(problem, self.s_int, self.s_con, self.extra_points)
         self.extra_points = {k: v for k, v in self.extra_points.items() if v.size}
         self.cache = cache if cache is not None else {}
+        self._params: dict = {}  # id(group) -> its blocks' per-point constants (DM)
         self.layout = problem.layout
         self.timing = {"symbolic": 0.0, "compile": 0.0, "libraries_built": 0}
         self._functions()
@@ -339,7 +389,8 @@ class Transcription:
         if "union" not in self.cache:
             terms = self.problem.terms
             grp = Group(s=np.zeros(1), w=np.ones(1), con=True, instant=None,
-                        blocks=list(terms.blocks), endpoints=list(terms.endpoints))
+                        blocks=[b for b in terms.blocks if not b.separate],
+                        endpoints=list(terms.endpoints))
             H = self._outer_sx(grp)["H"]
             nz = self._point_symbols(True).n_z
             self.cache["union"] = (H[nz:, nz:].sparsity(), H[nz:, :nz].sparsity(), H[:nz, :nz].sparsity())
@@ -349,12 +400,15 @@ class Transcription:
         """SX pieces of a group: obj, g with y free, their Lagrangian's Hessian in (z, y)."""
         pt = self._point_symbols(True)
         w = ca.SX.sym("w")
-        obj, g = _point_outputs(self.problem, pt, grp, w)
+        pp = ca.SX.sym("pp", grp.n_params)
+        obj, g = _point_outputs(self.problem, pt, grp, w, pp)
         lam = ca.SX.sym("lam", g.numel())
         sigma = ca.SX.sym("sigma")
         lag = sigma * obj + (ca.dot(lam, g) if g.numel() else 0)
         H = ca.hessian(lag, ca.vertcat(pt.z, pt.y))[0]
-        return {"pt": pt, "w": w, "obj": obj, "g": g, "lam": lam, "sigma": sigma, "lag": lag, "H": H}
+        # the Functions' p input: (c_r, friction scale) then the blocks' per-point constants
+        return {"pt": pt, "w": w, "obj": obj, "g": g, "lam": lam, "sigma": sigma, "lag": lag, "H": H,
+                "p": ca.vertcat(pt.p, pp)}
 
     def _group_functions(self, grp: Group, todo, loads):
         """Per group (names mo_<tag>...):
@@ -368,33 +422,53 @@ class Transcription:
             return
         tag = "mo_" + _tag(grp)
         o = self._outer_sx(grp)
-        pt, w, obj, g = o["pt"], o["w"], o["obj"], o["g"]
+        pt, w, obj, g, p = o["pt"], o["w"], o["obj"], o["g"], o["p"]
         nz = pt.n_z
         nb = self.problem.spline.degree + 1
         basis = ca.SX.sym("basis", 3 * nb)
         Lk = self._local_matrix(basis)
-        f = ca.Function(tag, [pt.z, pt.y, pt.p, w], [obj, g], ["z", "y", "p", "w"], ["obj", "g"],
+        if grp.separate:
+            self._register(key, tag, self._separate_functions(tag, o), todo, loads)
+            return
+        f = ca.Function(tag, [pt.z, pt.y, p, w], [obj, g], ["z", "y", "p", "w"], ["obj", "g"],
                         {"cse": True})
         dyn, _ = self._dyn_sx()
-        obj_c = f(pt.z, dyn(pt.z), pt.p, w)[0]
+        obj_c = f(pt.z, dyn(pt.z), p, w)[0]
         grad = ca.mtimes(Lk.T, ca.gradient(obj_c, pt.z))
-        fg = ca.Function(tag + "_grad", [pt.z, pt.p, w, basis], [obj_c, grad],
+        fg = ca.Function(tag + "_grad", [pt.z, p, w, basis], [obj_c, grad],
                          ["z", "p", "w", "basis"], ["obj", "grad"], {"cse": True})
         funs = [f, f.jacobian(), fg]
         if g.numel():
             jy = ca.SX.sym("jy", dyn.sparsity_jac(0, 0))
             dg = ca.jacobian(g, pt.z) + ca.mtimes(ca.jacobian(g, pt.y), jy)
-            funs.append(ca.Function(tag + "_jac", [pt.z, pt.y, jy, pt.p, w, basis],
+            funs.append(ca.Function(tag + "_jac", [pt.z, pt.y, jy, p, w, basis],
                                     [g, ca.mtimes(dg, Lk)], ["z", "y", "jy", "p", "w", "basis"],
                                     ["g", "jac"], {"cse": True}))
         sp_yy, sp_yz, sp_zz = self._union_sparsities()
         H = o["H"]
         pieces = [ca.project(H[nz:, nz:], sp_yy), ca.project(H[nz:, :nz], sp_yz),
                   ca.project(H[:nz, :nz], sp_zz), ca.densify(ca.gradient(o["lag"], pt.y))]
-        funs.append(ca.Function(tag + "_hess", [pt.z, pt.y, pt.p, w, o["lam"], o["sigma"]], pieces,
+        funs.append(ca.Function(tag + "_hess", [pt.z, pt.y, p, w, o["lam"], o["sigma"]], pieces,
                                 ["z", "y", "p", "w", "lam", "sigma"], ["hyy", "hyz", "hzz", "mu"],
                                 {"cse": True}))
         self._register(key, tag, funs, todo, loads)
+
+    @staticmethod
+    def _separate_functions(tag, o) -> list:
+        """A separate (kinematic) group's own Functions, none of which touches the dynamics,
+        in z-space (the NLP maps them to x with the constant point map z = A x + b, so their
+        code stays small): mo_<tag> (z, p) -> g, mo_<tag>_jac (z, p) -> (g, d g / d z) and
+        mo_<tag>_hess (z, p, lam) -> triu(Hess_z(lam . g))."""
+        pt, g, p, lam = o["pt"], o["g"], o["p"], o["lam"]
+        z = pt.z
+        if ca.depends_on(g, pt.y):
+            raise ValueError(f"separate block '{tag}' depends on the dynamics outputs")
+        f = ca.Function(tag, [z, p], [g], ["z", "p"], ["g"], {"cse": True})
+        return [f, f.jacobian(),  # jac_<tag>: casadi's MX AD through the compiled code uses it
+                ca.Function(tag + "_jac", [z, p], [g, ca.jacobian(g, z)], ["z", "p"], ["g", "jac"],
+                            {"cse": True}),
+                ca.Function(tag + "_hess", [z, p, lam], [ca.triu(ca.hessian(ca.dot(lam, g), z)[0])],
+                            ["z", "p", "lam"], ["h"], {"cse": True})]
 
     def _register(self, key, stem, funs, todo, loads):
         """Interpreted: keep the SX Functions; compiled: one library keyed by its C source."""
@@ -596,10 +670,14 @@ class Transcription:
             N = len(grp.s)
             A, b, n_z = self.point_map(grp.s)
             Z = ca.reshape(ca.mtimes(A, x) + b, n_z, N)
-            Y = self._mapped(dyn, N, heavy=False)(Z)
             outer = self._fn("group", *grp.signature)["mo_" + _tag(grp)]
-            OBJ, G = self._mapped(outer, N, heavy=False)(Z, Y, ca.repmat(p, 1, N), ca.DM(grp.w).T)
-            f = f + ca.sum2(OBJ)
+            if grp.separate:
+                Y = None
+                G = self._mapped(outer, N, heavy=False)(Z, self._p(grp, p))
+            else:
+                Y = self._mapped(dyn, N, heavy=False)(Z)
+                OBJ, G = self._mapped(outer, N, heavy=False)(Z, Y, self._p(grp, p), ca.DM(grp.w).T)
+                f = f + ca.sum2(OBJ)
             if grp.n_g:
                 start = sum(int(part.numel()) for part in g_parts)
                 g_parts.append(ca.vec(G))
@@ -617,6 +695,17 @@ class Transcription:
         self.ubg = np.concatenate(ubg) if ubg else np.zeros(0)
         self.lbx, self.ubx = lbx, ubx
 
+    def _p(self, grp: Group, p):
+        """The p input of a group's mapped Functions: (c_r, friction scale) at every point, then
+        the blocks' per-point constants (numbers, computed once per transcription)."""
+        N = len(grp.s)
+        if not grp.n_params:
+            return ca.repmat(p, 1, N)
+        key = id(grp)
+        if key not in self._params:
+            self._params[key] = ca.DM(grp.params())
+        return ca.vertcat(ca.repmat(p, 1, N), self._params[key])
+
     def _time_gradient(self) -> ca.DM:
         e = np.zeros(self.layout.n_x)
         if self.layout.free_time:
@@ -628,9 +717,11 @@ class Transcription:
         x, p = self.x, self.p
         f, grad = 0, self._time_gradient()
         for grp, A, b, n_z, Z, Y, starts, basis in self.maps:
+            if grp.separate:
+                continue  # rows only
             N = len(grp.s)
             fg = self._fn("group", *grp.signature)["mo_" + _tag(grp) + "_grad"]
-            OBJ, GL = self._mapped(fg, N, heavy=False)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, basis)
+            OBJ, GL = self._mapped(fg, N, heavy=False)(Z, self._p(grp, p), ca.DM(grp.w).T, basis)
             f = f + ca.sum2(OBJ)
             grad = grad + ca.mtimes(self._scatter(starts).T, ca.vec(GL))
         if self.time_cost:
@@ -652,8 +743,14 @@ class Transcription:
                 continue
             N = len(grp.s)
             fj = self._fn("group", *grp.signature)["mo_" + _tag(grp) + "_jac"]
+            if grp.separate:  # z-space Jacobians, mapped to x by the point map A
+                G, JZ = self._mapped(fj, N)(Z, self._p(grp, p))
+                g_parts.append(ca.vec(G))
+                blocks = ca.diagcat(*ca.horzsplit(JZ, n_z)) if N > 1 else JZ
+                J_parts.append(ca.mtimes(blocks, A))
+                continue
             point = self._point_jacobian(grp, fj, jac_dyn, out_y)
-            G, JL = self._mapped(point, N)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, basis)
+            G, JL = self._mapped(point, N)(Z, self._p(grp, p), ca.DM(grp.w).T, basis)
             g_parts.append(ca.vec(G))
             blocks = ca.diagcat(*ca.horzsplit(JL, L)) if N > 1 else JL
             J_parts.append(ca.mtimes(blocks, self._scatter(starts)))
@@ -666,7 +763,7 @@ class Transcription:
         if key not in self.cache:
             dyn = self._fn("dyn")["mo_dyn"]
             z = ca.MX.sym("z", dyn.size1_in(0))
-            p, w = ca.MX.sym("p", 2), ca.MX.sym("w")
+            p, w = ca.MX.sym("p", 2 + grp.n_params), ca.MX.sym("w")
             basis = ca.MX.sym("basis", fj.size1_in(5))
             y = dyn(z)
             g, jl = fj(z, y, jac_dyn(z, out_y), p, w, basis)
@@ -691,9 +788,13 @@ class Transcription:
                 LAM = ca.reshape(lam_g[sl.start:sl.stop], grp.n_g, N)
             else:
                 LAM = ca.MX(0, N)
-            point = self._point_hessian(grp)
-            M = self._mapped(point, N)(Z, ca.repmat(p, 1, N), ca.DM(grp.w).T, LAM,
-                                       ca.repmat(lam_f, 1, N), basis)
+            if grp.separate:  # z-space: _hessian_scatter maps it to x
+                hf = self._fn("group", *grp.signature)["mo_" + _tag(grp) + "_hess"]
+                M = self._mapped(hf, N)(Z, self._p(grp, p), LAM)
+            else:
+                point = self._point_hessian(grp)
+                M = self._mapped(point, N)(Z, self._p(grp, p), ca.DM(grp.w).T, LAM,
+                                           ca.repmat(lam_f, 1, N), basis)
             values.append(M.nz[:])  # block k's non-zeros follow block k-1's (column-major)
         sp, Q = self._hessian_scatter()
         H = ca.MX(sp, ca.mtimes(Q, ca.vertcat(*values))) if values else ca.MX(self.layout.n_x, self.layout.n_x)
@@ -704,23 +805,36 @@ class Transcription:
         """(sparsity of triu(H), Q): triu(H)'s non-zeros = Q @ (the non-zeros of every point's
         upper-triangular M_k, in the order of `self.maps` and of the points). A local pair (r, c)
         goes to x pair (min, max) of its coefficients' x indices; an off-diagonal local pair whose
-        coefficients are one x variable (tied coefficients) lands on the diagonal twice."""
+        coefficients are one x variable (tied coefficients) lands on the diagonal twice. A
+        separate group's values are z-space (`_z_hessian_targets`): each may reach several
+        x pairs."""
         local = next(iter(self._fn("local", self._curvature_needed()).values()))
-        sp_l = local.sparsity_out(0)
-        r_l, c_l = np.array(sp_l.get_triplet())
-        targets, weights = [], []
+        r_l, c_l = np.array(local.sparsity_out(0).get_triplet())
+        cols, targets, weights = [], [], []  # one entry per (value, x pair) contribution
+        n_values = 0
         for grp, A, b, n_z, Z, Y, starts, basis in self.maps:
+            if grp.separate:
+                hf = self._fn("group", *grp.signature)["mo_" + _tag(grp) + "_hess"]
+                v, t, w = self._z_hessian_targets(hf.sparsity_out(0), A, n_z, len(grp.s))
+                cols.append(v + n_values)
+                targets.append(t)
+                weights.append(w)
+                n_values += hf.sparsity_out(0).nnz() * len(grp.s)
+                continue
             for start in starts:
                 idx = self.local_to_x(int(start))
                 a, c = idx[r_l], idx[c_l]
                 keep = (a >= 0) & (c >= 0)
                 lo, hi = np.minimum(a, c), np.maximum(a, c)
                 w = np.where((r_l != c_l) & (lo == hi), 2.0, 1.0)
-                targets.append(np.where(keep, lo * self.layout.n_x + hi, -1))
-                weights.append(np.where(keep, w, 0.0))
+                cols.append(n_values + np.flatnonzero(keep))
+                targets.append((lo * self.layout.n_x + hi)[keep])
+                weights.append(w[keep])
+                n_values += len(r_l)
+        cols = np.concatenate(cols) if cols else np.zeros(0, int)
         targets = np.concatenate(targets) if targets else np.zeros(0, int)
         weights = np.concatenate(weights) if weights else np.zeros(0)
-        used = np.unique(targets[targets >= 0])
+        used = np.unique(targets)
         n = self.layout.n_x
         rows_h, cols_h = used // n, used % n  # (row <= col): upper triangle
         sp = ca.Sparsity.triplet(n, n, rows_h.tolist(), cols_h.tolist())
@@ -728,10 +842,43 @@ class Transcription:
         order = np.lexsort((rows_h, cols_h))
         pos = np.empty(len(used), int)
         pos[order] = np.arange(len(used))
-        col_of = np.flatnonzero(targets >= 0)
-        row_of = pos[np.searchsorted(used, targets[col_of])]
-        Q = _sparse_sum(row_of, col_of, weights[col_of], (len(used), len(targets)))
+        row_of = pos[np.searchsorted(used, targets)]
+        Q = _sparse_sum(row_of, cols, weights, (len(used), n_values))
         return sp, Q
+
+    def _z_hessian_targets(self, sp_z: ca.Sparsity, A: ca.DM, n_z: int, N: int):
+        """(value index, target, weight) arrays for N stacked triu(H_z) blocks (sparsity sp_z
+        each, values in that order) into triu(H_x), H_x = sum_k A_k^T H_z,k A_k with A_k the
+        point map's rows of point k. A stored (i, j), i < j, stands for H_ij and H_ji, so each
+        x pair (r, c) from A_ki[r] A_kj[c] is added once (twice on the diagonal r == c);
+        i == j counts each unordered x pair once. target = row * n_x + col, row <= col."""
+        from scipy.sparse import csr_matrix
+
+        n = self.layout.n_x
+        Acsr = csr_matrix(np.array(ca.DM(A)))
+        ri, ci = np.array(sp_z.get_triplet())
+        nnz = len(ri)
+        vals, targets, weights = [], [], []
+        for k in range(N):
+            for v, (i, j) in enumerate(zip(ri, ci)):
+                ra = Acsr.indices[Acsr.indptr[k * n_z + i]:Acsr.indptr[k * n_z + i + 1]]
+                va = Acsr.data[Acsr.indptr[k * n_z + i]:Acsr.indptr[k * n_z + i + 1]]
+                rb = Acsr.indices[Acsr.indptr[k * n_z + j]:Acsr.indptr[k * n_z + j + 1]]
+                vb = Acsr.data[Acsr.indptr[k * n_z + j]:Acsr.indptr[k * n_z + j + 1]]
+                r, c = np.meshgrid(ra, rb, indexing="ij")
+                w = np.outer(va, vb)
+                r, c, w = r.ravel(), c.ravel(), w.ravel()
+                if i == j:
+                    keep = r <= c
+                    r, c, w = r[keep], c[keep], w[keep]
+                else:
+                    w = np.where(r == c, 2.0 * w, w)
+                vals.append(np.full(len(r), k * nnz + v))
+                targets.append(np.minimum(r, c) * n + np.maximum(r, c))
+                weights.append(w)
+        if not vals:
+            return np.zeros(0, int), np.zeros(0, int), np.zeros(0)
+        return np.concatenate(vals), np.concatenate(targets), np.concatenate(weights)
 
     def _point_hessian(self, grp: Group):
         """(z, p, w, lam, sigma, basis) -> M_k: chain rule through y = dyn(z), exact or GN."""
@@ -744,7 +891,7 @@ class Transcription:
             curv = self._curvature_needed()
             local = self._fn("local", curv)["mo_hess_local" if curv else "mo_hess_local_gn"]
             z = ca.MX.sym("z", dyn.size1_in(0))
-            p, w = ca.MX.sym("p", 2), ca.MX.sym("w")
+            p, w = ca.MX.sym("p", 2 + grp.n_params), ca.MX.sym("w")
             lam = ca.MX.sym("lam", grp.n_g)
             sigma = ca.MX.sym("sigma")
             basis = ca.MX.sym("basis", local.size1_in(5))
@@ -773,8 +920,10 @@ class Transcription:
             row = sl.start
             for s in grp.s:
                 for block, _, size in grp.rows:
-                    for i in range(size):
-                        keys[row] = (block.name, round(float(s), 9), i)
+                    # labelled rows (e.g. collision pairs) keep their key when rows come or go
+                    labels = block.labels if len(block.labels) == size else range(size)
+                    for label in labels:
+                        keys[row] = (block.name, round(float(s), 9), label)
                         row += 1
         return keys
 

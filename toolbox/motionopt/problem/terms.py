@@ -49,7 +49,13 @@ class TimeCost:
 class Block:
     """Constraint rows lb <= expr(point) <= ub at every constraint point (`at` None) or at instants.
 
-    `limit` is the magnitude used to express violations relative to the limit (dense check)."""
+    `limit` is the magnitude used to express violations relative to the limit (dense check).
+
+    `params`: per-point constants, s -> (n_params,) numbers (e.g. a linearization computed from
+    the previous iterate); the expression is then `expr(point, params)`, the constants enter the
+    per-point Functions as inputs, so new values never recompile. `separate`: kinematic rows (no
+    torques or wrenches) in per-point Functions of their own, so a block whose content changes
+    between solves (`key`: a digest of that content) recompiles only those."""
 
     name: str
     family: str
@@ -59,6 +65,10 @@ class Block:
     limit: np.ndarray
     at: tuple[float, ...] | None = None
     labels: tuple[str, ...] = ()
+    n_params: int = 0
+    params: Callable | None = None
+    separate: bool = False
+    key: str = ""
 
 
 @dataclass(frozen=True)
@@ -392,6 +402,128 @@ def _com_over_support(spec, ctx, path, terms):
 
     terms.blocks.append(Block(_name(spec), "com_over_support", expr, np.array([-sole.x_neg, -sole.y_neg]),
                               np.array([sole.x_pos, sole.y_pos]), np.array([0.01, 0.01])))
+
+
+@constraint("self_collision")
+def _self_collision(spec, ctx, path, terms):
+    """Distance between the robot's own bodies (collision hulls) >= margin: geometry/constraint.py."""
+    from ..geometry.constraint import collision_block
+
+    block = collision_block(spec, ctx, path, linearization=ctx.linearization,
+                            forced=ctx.forced_pairs)
+    if block is not None:
+        terms.blocks.append(block)
+
+
+def sole_corners(sole) -> np.ndarray:
+    """(4, 3) corners of a sole rectangle in its contact frame (on the sole surface)."""
+    return np.array([[x, y, sole.z_surf] for x in (sole.x_pos, -sole.x_neg) for y in (sole.y_pos, -sole.y_neg)])
+
+
+def placement_instants(config: dict, frame: str, on_ground_start: bool, on_ground_end: bool) -> list:
+    """Instants (fractions of T) where a contact frame is placed: the `at` of the study's
+    body_position constraints on that frame, plus the start / end where it stands on the ground."""
+    out = set()
+    for c in config.get("constraints") or []:
+        if c.get("type") == "body_position" and c.get("frame") == frame and c.get("enabled", True):
+            at = c.get("at", 0.0)
+            out.update(float(a) for a in (at if isinstance(at, (list, tuple)) else [at]))
+    if on_ground_start:
+        out.add(0.0)
+    if on_ground_end:
+        out.add(1.0)
+    return sorted(out)
+
+
+def clearance_ramp(s: float, placed: list, margin: float, ramp: float) -> float:
+    """The clearance a swinging sole needs at s: `margin`, reduced to 0 within `ramp` (fraction
+    of T) of the instants where it is placed, as the cube of the distance to them: a foot that
+    lifts off at rest (zero velocity and acceleration) rises like the cube of time."""
+    if not placed:
+        return margin
+    gap = min(abs(s - p) for p in placed)
+    return margin * min(1.0, gap / ramp) ** 3 if ramp > 0 else (margin if gap > 0 else 0.0)
+
+
+@constraint("ground_clearance")
+def _ground_clearance(spec, ctx, path, terms):
+    """Eq. (clearance): every corner of a non-support contact's sole stays at z >= margin(s)
+    (world, ground z = 0) between the instants it is placed, with margin(s) = `clearance_ramp`,
+    a per-point constant, so one compiled Function serves every point."""
+    robot, setup = ctx.robot, ctx.setup
+    if not robot.floating_base:
+        return
+    names = spec.get("contacts")
+    if names is None:
+        names = [c for c in robot.contacts if c not in setup.contacts]
+    margin = float(spec.get("margin", 0.005))
+    ramp = float(spec.get("ramp", 0.2))
+    for k, cname in enumerate(names):
+        if cname not in robot.contacts:
+            from ..errors import did_you_mean
+
+            raise FieldError(path + ("contacts", k), f"robot '{robot.name}' has no contact '{cname}'"
+                             + did_you_mean(str(cname), list(robot.contacts)))
+        if cname in setup.contacts:
+            raise FieldError(path + ("contacts", k), f"'{cname}' is a contact of this motion (on the "
+                             "ground throughout): ground_clearance is for swinging contacts")
+        contact = robot.contacts[cname]
+        fid = contact.frame_id
+        corners = sole_corners(contact.sole)
+        heights = [ctx.reference_frame_placement(fid, w).act(c)[2] for w in ("initial", "final")
+                   for c in corners]
+        placed = placement_instants(ctx.config, contact.frame, min(heights[:4]) < 1e-3,
+                                    min(heights[4:]) < 1e-3)
+
+        def rows(pt, pp, fid=fid, corners=corners):
+            R, p = pt.frame_placement(fid)
+            z = ca.vertcat(*[sum(R[2, i] * float(c[i]) for i in range(3)) + p[2] for c in corners])
+            return z - pp[0]
+
+        terms.blocks.append(Block(f"{_name(spec)}:{cname}", "ground_clearance", rows, np.zeros(4),
+                                  np.full(4, INF), np.full(4, max(margin, 0.01)),
+                                  labels=("front_left", "front_right", "back_left", "back_right"),
+                                  n_params=1,
+                                  params=lambda s, placed=placed: np.array(
+                                      [clearance_ramp(s, placed, margin, ramp)])))
+
+
+@constraint("rest_contacts")
+def _rest_contacts(spec, ctx, path, terms):
+    """At the instants the motion is at rest (rest_start / rest_end): each contact's tangential
+    force within `tangential_ratio` of its normal force when two or more contacts share the load
+    (the internal, self-cancelling part of the wrenches stays small), and every contact's CoP at
+    least `cop_margin` of the sole's half-length (half-width) away from its edges."""
+    motion = ctx.config.get("motion") or {}
+    instants = [s for s, on in ((0.0, motion.get("rest_start", True)), (1.0, motion.get("rest_end", True))) if on]
+    contacts = list(ctx.setup.contacts)
+    if not instants or not contacts or not ctx.robot.floating_base:
+        return
+    ratio = float(spec.get("tangential_ratio", 0.1))
+    frac = float(spec.get("cop_margin", 0.2))
+    weight = ctx.robot.total_mass * 9.81
+    for cname in contacts:
+        sole = ctx.robot.contacts[cname].sole
+        hx, hy = 0.5 * (sole.x_pos + sole.x_neg), 0.5 * (sole.y_pos + sole.y_neg)
+        edges = (sole.x_pos - frac * hx, sole.x_neg - frac * hx, sole.y_pos - frac * hy,
+                 sole.y_neg - frac * hy)
+        shared = len(contacts) > 1
+
+        def rows(pt, c=cname, z=sole.z_surf, edges=edges, shared=shared):
+            f = pt.wrench(c)
+            fx, fy, fz, mx, my = f[0], f[1], f[2], f[3], f[4]
+            x_pos, x_neg, y_pos, y_neg = edges
+            out = [-(my + z * fx) - x_pos * fz, (my + z * fx) - x_neg * fz,
+                   (mx - z * fy) - y_pos * fz, -(mx - z * fy) - y_neg * fz]
+            if shared:
+                out.append((fx ** 2 + fy ** 2) / weight - ratio ** 2 * fz ** 2 / weight)
+            return ca.vertcat(*out)
+
+        n = 5 if shared else 4
+        labels = ("cop_x_pos", "cop_x_neg", "cop_y_pos", "cop_y_neg") + (("tangential",) if shared else ())
+        limit = np.array([weight * 0.1] * 4 + ([weight] if shared else []))
+        terms.blocks.append(Block(f"{_name(spec)}:{cname}", "rest_contacts", rows, np.full(n, -INF),
+                                  np.zeros(n), limit, at=tuple(instants), labels=labels))
 
 
 def closure_blocks(ctx, terms: Terms):

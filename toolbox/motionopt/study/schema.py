@@ -407,10 +407,43 @@ class ComOverSupportConstraint(Constraint):
     type: Literal["com_over_support"]
 
 
+class SelfCollisionConstraint(Constraint):
+    """Distances between the robot's own bodies (hulls of its URDF collision shapes) >= margin."""
+
+    type: Literal["self_collision"]
+    margin: NonNegative = 0.005        # m
+    activation: NonNegative = 0.03     # m: pairs closer than margin + activation get rows
+    smoothing: Positive = 0.001        # m: soft minimum over support vertices (conservative)
+
+
+class GroundClearanceConstraint(Constraint):
+    """The sole corners of swinging contacts stay above the ground between their placements."""
+
+    type: Literal["ground_clearance"]
+    contacts: Optional[tuple[Name, ...]] = None   # default: the robot's contacts not in motion.contacts
+    margin: NonNegative = 0.005        # m above the ground
+    ramp: Fraction = 0.2               # fraction of T over which the margin grows (cubically) from a placement
+
+
+class RestContactsConstraint(Constraint):
+    """At rest instants: small internal contact forces and a CoP margin for the stabilizer."""
+
+    type: Literal["rest_contacts"]
+    tangential_ratio: NonNegative = 0.1   # |f_t| <= ratio f_n at each contact (two or more contacts)
+    cop_margin: Annotated[float, Field(strict=True, ge=0, lt=1, allow_inf_nan=False)] = 0.2
+
+
+# Families every study gets unless it lists them (a user switches one off with enabled: false):
+# a motion a robot can execute does not collide with itself, does not drag a swinging foot
+# through the floor, and starts and ends in a stance a stabilizer can hold.
+DEFAULT_CONSTRAINTS = ("self_collision", "ground_clearance", "rest_contacts")
+
+
 ConstraintSpec = Annotated[
     Union[JointLimitsConstraint, SpeedLimitsConstraint, VoltageLimitsConstraint,
           TorqueLimitsConstraint, ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
-          BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint],
+          BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint,
+          SelfCollisionConstraint, GroundClearanceConstraint, RestContactsConstraint],
     Field(discriminator="type"),
 ]
 
@@ -420,7 +453,8 @@ CRITERION_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
 CONSTRAINT_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
                     (JointLimitsConstraint, SpeedLimitsConstraint, VoltageLimitsConstraint,
                      TorqueLimitsConstraint, ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
-                     BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint)}
+                     BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint,
+                     SelfCollisionConstraint, GroundClearanceConstraint, RestContactsConstraint)}
 
 # ---- solver, post-processing, outputs -------------------------------------------------------
 
@@ -554,6 +588,17 @@ class StudyConfig(Model):
     exports: Exports = Exports()
     dashboard: Dashboard = Dashboard()
     sweep: Optional[Sweep] = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_constraints(cls, data):
+        """Append the DEFAULT_CONSTRAINTS a study does not list (a copy: never the caller's)."""
+        if isinstance(data, dict) and isinstance(data.get("constraints", ()), (list, tuple)):
+            listed = {c.get("type") for c in data.get("constraints") or () if isinstance(c, dict)}
+            missing = [{"type": t} for t in DEFAULT_CONSTRAINTS if t not in listed]
+            if missing:
+                data = {**data, "constraints": list(data.get("constraints") or ()) + missing}
+        return data
 
     @model_validator(mode="after")
     def _check(self):

@@ -1,0 +1,258 @@
+"""The self-collision constraint family: separating planes between body hulls, linearized.
+
+For a pair of bodies (a, b) and a unit direction n fixed in a's frame, the gap
+
+    gap(n) = min_{v in hull(b)} n . (aMb v) - max_{u in hull(a)} n . u
+
+is a lower bound of the hulls' signed distance at every configuration (separating-axis
+theorem), and equals it when n is the normal of their closest points. Each solve fixes, per pair
+and per point, n and the support h_a = max n . u at the last iterate (coal's closest points), and
+keeps the K vertices of b nearest along n; the row is a soft minimum over those vertices,
+
+    -1/beta log sum_j exp(-beta n . (aMb(q) v_j)) - h_a >= margin,
+
+smooth in q, a lower bound of the min (by at most log(K)/beta), with the relative placement aMb
+computed from the root (no support-leg dependency). The constants (n, h_a, v_j) are per-point
+inputs of the compiled Functions (`Block.params`): refreshing them never recompiles. The pairs
+in the block (the active set) are those within `activation` of each other somewhere along the
+iterate; pairs the dense check finds too close are added, which recompiles only this block's
+own small Functions (`Block.separate`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .collision_model import CollisionModel, collision_model
+from .distance import body_distances, body_witnesses
+
+K_VERTICES = 8          # support vertices of body b kept per pair and point
+PARAMS_PER_PAIR = 4 + 3 * K_VERTICES
+
+
+@dataclass
+class Linearization:
+    """Full configurations of the trajectory the constraint is linearized about, by s in [0, 1]
+    (`configuration(s)`), with the per-point constants computed once per s."""
+
+    robot: object
+    configuration: object          # s -> full Pinocchio configuration
+    samples: int = 41              # points along s where the active set is screened
+    _witness: dict = field(default_factory=dict)
+
+    def witnesses(self, cm: CollisionModel, s: float, pairs) -> dict:
+        key = (round(float(s), 9), tuple(pairs))
+        if key not in self._witness:
+            self._witness[key] = body_witnesses(cm, self.robot, self.configuration(s), pairs)
+        return self._witness[key]
+
+    def min_distances(self, cm: CollisionModel) -> dict:
+        """Body pair -> minimum hull distance over `samples` points along s (screened)."""
+        out = {p: np.inf for p in cm.pairs}
+        for s in np.linspace(0.0, 1.0, self.samples):
+            for p, d in body_distances(cm, self.robot, self.configuration(s)).items():
+                out[p] = min(out[p], d)
+        return out
+
+
+def pair_params(cm: CollisionModel, witness, pair) -> np.ndarray:
+    """(n_a, h_a, v_1..v_K) of one pair at one point: the witness normal in a's frame, a's
+    support along it, and b's K vertices (b's frame) nearest along it."""
+    a, b = pair
+    A, B = cm.bodies[a], cm.bodies[b]
+    n_world = witness.normal
+    Ra, Rb = witness.rotations
+    n_a = Ra.T @ n_world
+    h_a = float(np.max(A.vertices @ n_a))
+    n_b = Rb.T @ n_world
+    order = np.argsort(B.vertices @ n_b)
+    V = B.vertices[order[:K_VERTICES]]
+    if len(V) < K_VERTICES:  # small hulls: repeat the nearest vertex
+        V = np.vstack([V, np.repeat(V[:1], K_VERTICES - len(V), axis=0)])
+    return np.concatenate([n_a, [h_a], V.ravel()])
+
+
+def _root_placement(pt, fid):
+    """(R, p) of frame `fid` in the root body's frame (the world for a fixed base)."""
+    from ..dynamics import rnea as dyn
+
+    if pt.floating:
+        return dyn.frame_in_base(pt.tree, fid, pt.q)
+    return pt.frame_placement(fid)
+
+
+def pair_gaps(pt, cm: CollisionModel, pairs, frames, pp, beta: float):
+    """SX column of the soft-min gaps of `pairs` at a point (pp: their constants)."""
+    rows = []
+    for k, (a, b) in enumerate(pairs):
+        c = pp[k * PARAMS_PER_PAIR:(k + 1) * PARAMS_PER_PAIR]
+        n, h = c[0:3], c[3]
+        Ra, pa = _root_placement(pt, frames[a])
+        Rb, pb = _root_placement(pt, frames[b])
+        R = ca.mtimes(Ra.T, Rb)
+        p = ca.mtimes(Ra.T, pb - pa)
+        nR = ca.mtimes(n.T, R)        # (1, 3): n . (R v + p) = (R^T n) . v + n . p
+        np_ = ca.dot(n, p)
+        x = ca.vertcat(*[ca.mtimes(nR, c[4 + 3 * j:7 + 3 * j]) + np_ for j in range(K_VERTICES)])
+        m = ca.mmin(x)
+        rows.append(m - ca.log(ca.sum1(ca.exp(-beta * (x - m)))) / beta - h)
+    return ca.vertcat(*rows) if rows else ca.SX(0, 1)
+
+
+def collision_block(spec: dict, ctx, path, linearization: Linearization | None = None,
+                    forced=()):
+    """The study's self_collision term as a Block (None: nothing to constrain, with why)."""
+    from ..problem.terms import Block
+
+    robot = ctx.robot
+    cm = collision_model(robot)
+    if cm is None or not cm.pairs:
+        return None
+    margin = float(spec.get("margin", 0.005))
+    activation = float(spec.get("activation", 0.03))
+    beta = 1.0 / float(spec.get("smoothing", 0.001))
+    lin = linearization or default_linearization(ctx)
+    near = lin.min_distances(cm)
+    names = {cm.pair_name(p): p for p in cm.pairs}
+    active = sorted({p for p, d in near.items() if d < margin + activation}
+                    | {names[n] for n in forced if n in names})
+    if not active:
+        active = []
+    frames = {k: int(robot.model.getFrameId(b.joint)) for k, b in enumerate(cm.bodies)}
+    labels = tuple(cm.pair_name(p) for p in active)
+
+    def params(s):
+        w = lin.witnesses(cm, s, active)
+        return np.concatenate([pair_params(cm, w[p], p) for p in active]) if active else np.zeros(0)
+
+    def expr(pt, pp):
+        return pair_gaps(pt, cm, active, frames, pp, beta)
+
+    from ..cache import content_hash
+
+    block = Block(name=spec.get("name") or "self_collision", family="self_collision", expr=expr,
+                  lb=np.full(len(active), margin), ub=np.full(len(active), np.inf),
+                  limit=np.full(len(active), max(margin, 0.01)), labels=labels,
+                  n_params=PARAMS_PER_PAIR * len(active), params=params, separate=True,
+                  key=content_hash(robot.name, *labels, f"{beta:.6g}", length=12))
+    return block if active else None
+
+
+def default_linearization(ctx) -> Linearization:
+    """The straight line between the initial and final postures (what solve.default_guess
+    interpolates), base from the support contact."""
+    q0, qf = ctx.initial_q, ctx.final_q
+    robot = ctx.robot
+
+    def configuration(s):
+        return support_configuration(robot, ctx.setup, (1 - s) * q0[robot.q_index] + s * qf[robot.q_index])
+
+    return Linearization(robot, configuration)
+
+
+def support_configuration(robot, setup, qj) -> np.ndarray:
+    """Full configuration of joint values qj with the base holding the support contact still
+    (closing legs solved), or the fixed-base configuration."""
+    from ..numeric import close_legs, support_base_state
+
+    qj = np.asarray(qj, float)
+    if not robot.floating_base or setup.support is None:
+        return robot.configuration(qj)
+    zero = np.zeros_like(qj)
+    qj, _, _ = close_legs(robot, setup, qj, zero, zero)
+    fid = robot.contacts[setup.support].frame_id
+    q, _, _ = support_base_state(robot, fid, setup.support_placement, qj, zero, zero)
+    return q
+
+
+def solution_linearization(problem, sol) -> Linearization:
+    """The trajectory of a solution (joints by spline, base from the support, legs closed)."""
+    robot, setup = problem.robot, problem.setup
+
+    def configuration(s):
+        q, _, _ = sol.joints(np.array([float(s) * sol.T]))
+        return support_configuration(robot, setup, q[0])
+
+    return Linearization(robot, configuration)
+
+
+class _Context:
+    """What collision_block reads from a problem (its build context is gone by then)."""
+
+    def __init__(self, problem):
+        self.robot, self.setup = problem.robot, problem.setup
+        self.initial_q, self.final_q = problem.initial_q, problem.final_q
+
+
+def relinearized(problem, sol, forced=()):
+    """`problem` with its self_collision blocks linearized about `sol` (a Solution): per-point
+    constants at sol's configurations, active pairs grown by those near along sol and `forced`
+    (pair names); pairs already active stay (rows never disappear between solves)."""
+    import dataclasses
+
+    specs = [(k, c) for k, c in enumerate(problem.config.get("constraints") or [])
+             if c.get("type") == "self_collision" and c.get("enabled", True)]
+    if not specs:
+        return problem
+    lin = solution_linearization(problem, sol)
+    ctx = _Context(problem)
+    blocks = list(problem.terms.blocks)
+    for k, spec in specs:
+        name = spec.get("name") or "self_collision"
+        old = [i for i, b in enumerate(blocks) if b.name == name]
+        keep = tuple(blocks[old[0]].labels) if old else ()
+        new = collision_block(spec, ctx, ("constraints", k), lin, tuple(forced) + keep)
+        if old:
+            if new is None:
+                blocks.pop(old[0])
+            else:
+                blocks[old[0]] = new
+        elif new is not None:
+            blocks.append(new)
+    terms = dataclasses.replace(problem.terms, blocks=blocks)
+    return dataclasses.replace(problem, terms=terms)
+
+
+def dense_check(problem, block, configurations, s_values, tol: float):
+    """The truth for a self_collision block on the dense grid, as a DenseCollision: coal's
+    signed distance between the hulls of the geometry objects of every candidate pair (active in
+    the block or not), per dense point."""
+    from .distance import self_distances
+
+    cm = collision_model(problem.robot)
+    margin = float(block.lb[0]) if len(block.lb) else 0.0
+    limit = float(block.limit[0]) if len(block.limit) else 0.01
+    active = set(block.labels)
+    out = DenseCollision()
+    for q, s in zip(configurations, s_values):
+        v_all = v_active = 0.0
+        for pair, dist in self_distances(cm, problem.robot, q, screen=margin + 0.05).items():
+            name = cm.pair_name(pair)
+            viol = max(margin - dist, 0.0) / limit
+            v_all = max(v_all, viol)
+            if name in active:
+                v_active = max(v_active, viol)
+            elif viol > tol:
+                out.too_close.add(name)
+            if dist < out.minimum[0]:
+                out.minimum = (dist, name, float(s))
+        out.violations.append((v_all, float(s)))
+        if v_active > tol:
+            out.refine.append(float(s))
+    return out
+
+
+@dataclass
+class DenseCollision:
+    """violations: (worst relative violation over every pair, s) per dense point; refine: the
+    points where an active pair is violated (refinement points of the block); too_close: pairs
+    not in the block that came below their margin (they join it); minimum: (distance [m],
+    pair, s)."""
+
+    violations: list = field(default_factory=list)
+    refine: list = field(default_factory=list)
+    too_close: set = field(default_factory=set)
+    minimum: tuple = (np.inf, None, None)
