@@ -1,21 +1,23 @@
-# Talos lifts an 8 kg object (seed paper, section 4.1): double support; the object's weight is added
-# to the hands (4 kg each); the legs and torso move in the sagittal plane (lateral joints fixed);
+# Talos lifts an 8 kg object (seed paper, section 4.1): double support; a rigid 8 kg box held by
+# both hands; the legs and torso move in the sagittal plane (lateral joints fixed);
 # the initial (grasp) and final (lifted) postures are pre-computed as statically stable postures.
 # 15 coefficients, 121 integration points, 25 constraint points, as in the paper.
 name: lift
 description: Talos lifts an 8 kg object from knee height to chest height, both feet on the ground
 robot: talos
 postures:
+  # the hands hold the box 40 cm apart in both postures with the same orientations, so the box
+  # is held the same way (the grasp closure of motion.object needs it)
   grasp:
     from: half_sitting
     targets:
-      - {frame: gripper_left_base_link, position: [0.40, 0.0, 0.45], axes: xz}
-      - {frame: gripper_right_base_link, position: [0.40, 0.0, 0.45], axes: xz}
+      - {frame: gripper_left_base_link, position: [0.40, 0.20, 0.45], orientation: [0.41, -0.66, -0.96]}
+      - {frame: gripper_right_base_link, position: [0.40, -0.20, 0.45], orientation: [0.42, 0.66, -2.17]}
   lifted:
     from: half_sitting
     targets:
-      - {frame: gripper_left_base_link, position: [0.40, 0.0, 1.00], axes: xz}
-      - {frame: gripper_right_base_link, position: [0.40, 0.0, 1.00], axes: xz}
+      - {frame: gripper_left_base_link, position: [0.40, 0.20, 1.00], orientation: [0.41, -0.66, -0.96]}
+      - {frame: gripper_right_base_link, position: [0.40, -0.20, 1.00], orientation: [0.42, 0.66, -2.17]}
 motion:
   duration: 1.6
   free_time: true
@@ -25,9 +27,10 @@ motion:
   final_posture: lifted
   rest_start: true
   rest_end: true
-  extra_masses:
-    - {frame: gripper_left_base_link, mass: 4.0}
-    - {frame: gripper_right_base_link, mass: 4.0}
+  # an 8 kg box (30 x 30 x 30 cm) held by both hands: a rigid object, so the hands keep their
+  # relative placement (the right arm follows from the left hand: a closed chain)
+  object: {mass: 8.0, size: [0.3, 0.3, 0.3],
+           hands: [gripper_left_base_link, gripper_right_base_link]}
   # sagittal plane: hip yaw and roll, ankle roll of the support leg, torso yaw, head (the left
   # leg follows from the base by closed-form IK, so its lateral joints stay put by symmetry)
   fixed_joints:

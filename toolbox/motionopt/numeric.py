@@ -103,19 +103,23 @@ def close_legs(robot: RobotModel, setup, qj, vj, aj, *, tol: float = 1e-12, max_
     return qj, vj, aj
 
 
-def hold_frame(model, data, q, v, a, fid: int, target, qcols, vcols, *, tol: float, max_iter: int):
+def hold_frame(model, data, q, v, a, fid: int, target, qcols, vcols, *, tol: float, max_iter: int,
+               target_frame: int | None = None):
     """Hold frame `fid` at the world placement `target` (pinocchio.SE3) by moving the joints at
     q[qcols] / v[vcols] (in place): Newton iterations on log6 of the placement error (local frame,
     least squares, so a redundant chain works too), then J_c qd_c = -J_rest v and
     J_c qdd_c = -(frame acceleration with qdd_c = 0), so the frame has zero twist and zero
-    acceleration. Returns (converged to max |log6| < tol, the last log6 error)."""
+    acceleration. With `target_frame` (a frame not moved by those joints), the frame is held on
+    that moving frame instead: same placement, twist and spatial acceleration (a closed chain
+    through a carried object). Returns (converged to max |log6| < tol, the last log6 error)."""
     import pinocchio as pin
 
     err = np.full(6, np.inf)
     converged = False
     for _ in range(max_iter):
         pin.framesForwardKinematics(model, data, q)
-        err_M = target.actInv(data.oMf[fid])
+        goal = data.oMf[target_frame] if target_frame is not None else target
+        err_M = goal.actInv(data.oMf[fid])
         err = pin.log6(err_M).vector
         if np.max(np.abs(err)) < tol:
             converged = True
@@ -126,11 +130,63 @@ def hold_frame(model, data, q, v, a, fid: int, target, qcols, vcols, *, tol: flo
     a[vcols] = 0.0
     J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
     Jc = J[:, vcols]
-    v[vcols] = -np.linalg.lstsq(Jc, J @ v, rcond=None)[0]
+    rhs = J @ v
+    if target_frame is not None:  # coincident frames: their local twists must be equal
+        rhs = rhs - pin.computeFrameJacobian(model, data, q, target_frame, pin.LOCAL) @ v
+    v[vcols] = -np.linalg.lstsq(Jc, rhs, rcond=None)[0]
     pin.forwardKinematics(model, data, q, v, a)
     acc = pin.getFrameAcceleration(model, data, fid, pin.LOCAL).vector
+    if target_frame is not None:
+        acc = acc - pin.getFrameAcceleration(model, data, target_frame, pin.LOCAL).vector
     a[vcols] = -np.linalg.lstsq(Jc, acc, rcond=None)[0]
     return converged, err
+
+
+def close_chains(robot: RobotModel, setup, qj, vj, aj, *, tol: float = 1e-12, max_iter: int = 50,
+                 data=None):
+    """Joint (q, qd, qdd) with every closed chain of `setup` solved by Pinocchio: the closing
+    legs (`close_legs`), then each closing arm of `setup.closed_arms` (the twin of
+    `dynamics.arm_ik`): the arm's joints but its upper-arm roll hold its hand on the object's
+    grasp frame (placement, twist, acceleration: `hold_frame` with a target frame), Newton
+    started from the closed form. `data`: a scratch workspace of the caller's, else a new one."""
+    import casadi as ca
+
+    from .dynamics.arm_ik import arm_angles
+    from .errors import UserError
+
+    qj, vj, aj = close_legs(robot, setup, qj, vj, aj, tol=tol, max_iter=max_iter, data=data)
+    if not setup.closed_arms:
+        return qj, vj, aj
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData() if data is None else data
+    qj, vj, aj = (np.array(x, float).copy() for x in (qj, vj, aj))
+    if robot.floating_base:
+        fid_s = robot.contacts[setup.support].frame_id
+        q, v, a = support_base_state(robot, fid_s, setup.support_placement, qj, vj, aj, data=data)
+    else:
+        q = robot.configuration(qj)
+        v = np.zeros(model.nv); v[robot.v_index] = vj
+        a = np.zeros(model.nv); a[robot.v_index] = aj
+    for name, chain, guess in setup.closed_arms:
+        grasp = robot.grasps[name]
+        dofs = list(chain.driven)
+        qcols, vcols = robot.q_index[dofs], robot.v_index[dofs]
+        pin.framesForwardKinematics(model, data, q)
+        oMp, goal = data.oMi[chain.parent], data.oMf[grasp.object_frame_id]
+        start = np.array(arm_angles(chain, ca.DM(oMp.rotation), ca.DM(oMp.translation),
+                                    ca.DM(goal.rotation), ca.DM(goal.translation),
+                                    float(qj[chain.free]), float(qj[guess]))).ravel()
+        if np.all(np.isfinite(start)):
+            q[robot.q_index[list(chain.dofs)]] = start
+        converged, err = hold_frame(model, data, q, v, a, grasp.frame_id, None, qcols, vcols, tol=tol,
+                                    max_iter=max_iter, target_frame=grasp.object_frame_id)
+        if not converged:
+            raise UserError(f"the arm holding the object with '{grasp.frame}' cannot reach its grasp "
+                            f"(placement error {np.max(np.abs(err)):.2g} after {max_iter} iterations)")
+        qj[dofs], vj[dofs], aj[dofs] = q[qcols], v[vcols], a[vcols]
+    return qj, vj, aj
 
 
 def contact_fext(robot: RobotModel, data, wrenches: dict[str, np.ndarray]):
@@ -141,8 +197,15 @@ def contact_fext(robot: RobotModel, data, wrenches: dict[str, np.ndarray]):
     for _ in range(robot.model.njoints):
         fext.append(pin.Force.Zero())
     for cname, w in wrenches.items():
+        force = pin.Force(np.asarray(w, dtype=float))
+        grasp = robot.grasps.get(cname)
+        if grasp is not None:  # internal: on the second hand, and reversed on the carried object
+            for fid, f in ((grasp.frame_id, force), (grasp.object_frame_id, -force)):
+                frame = robot.model.frames[fid]
+                fext[frame.parentJoint] += frame.placement.act(f)
+            continue
         frame = robot.model.frames[robot.contacts[cname].frame_id]
-        fext[frame.parentJoint] += frame.placement.act(pin.Force(np.asarray(w, dtype=float)))
+        fext[frame.parentJoint] += frame.placement.act(force)
     return fext
 
 
@@ -233,6 +296,10 @@ def reference_from_joint_motion(
                                               ("com", 3), ("zmp", 3))}
     wrench_out = {c: np.zeros((n_t, 6)) for c in ([support] if support else []) + list(other_wrenches)}
     cop_out = {c: np.zeros((n_t, 3)) for c in wrench_out}
+    grasp_out = {g: np.zeros((n_t, 6)) for g in other_wrenches if g in robot.grasps}
+    for g in grasp_out:
+        wrench_out.pop(g)
+        cop_out.pop(g)
     for k in range(n_t):
         if robot.floating_base:
             q, v, a = support_base_state(robot, fid, support_placement, qj[k], vj[k], aj[k])
@@ -252,6 +319,8 @@ def reference_from_joint_motion(
         pin.framesForwardKinematics(model, data, q)
         world = []
         heights = []
+        for cname in grasp_out:
+            grasp_out[cname][k] = wrenches.pop(cname)
         for cname, w in wrenches.items():
             contact = robot.contacts[cname]
             oMf = data.oMf[contact.frame_id]
@@ -269,7 +338,7 @@ def reference_from_joint_motion(
         out["zmp"][k] = zero_moment_point(world, min(heights)) if world else np.full(3, np.nan)
     return Reference(robot=robot.name, joint_names=robot.joint_names, t=np.asarray(t, float),
                      q=np.asarray(qj, float), qd=np.asarray(vj, float), qdd=np.asarray(aj, float),
-                     wrenches=wrench_out, cop=cop_out,
+                     wrenches=wrench_out, cop=cop_out, grasp=grasp_out,
                      meta={"friction": friction, "c_r": c_r if friction else None,
                            "joint_units": prismatic_units(robot), **(meta or {})},
                      **out)
@@ -297,3 +366,47 @@ def with_extra_masses(robot: RobotModel, masses: list[tuple[str, float, np.ndarr
         point = pin.Inertia(float(mass), frame.placement.act(np.asarray(offset, float)), np.zeros((3, 3)))
         model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
     return replace(robot, model=model)
+
+
+def object_inertia(mass: float, size=None, inertia=None) -> np.ndarray:
+    """(3, 3) rotational inertia about the object's centre in its axes: the given principal
+    moments, else a solid box of `size`, else a point mass (zero)."""
+    if inertia is not None:
+        return np.diag(np.asarray(inertia, float))
+    if size is not None:
+        x, y, z = (float(v) for v in size)
+        return mass / 12.0 * np.diag([y * y + z * z, x * x + z * z, x * x + y * y])
+    return np.zeros((3, 3))
+
+
+def with_object(robot: RobotModel, hands: list[str], mass: float, inertia: np.ndarray, oMo, q_full):
+    """A copy of `robot` carrying a rigid object (mass [kg], `inertia` (3, 3) about its centre in
+    its axes, world placement `oMo` (pinocchio.SE3) at configuration `q_full`) held by `hands`
+    (frame names; the first carries it, each further one holds it through a `Grasp`). Returns
+    (robot, meta): meta is the JSON-able description `reference.meta["object"]` carries:
+    mass, inertia, hands, placements (hand frame -> 4x4 hand-to-object transform)."""
+    import pinocchio as pin
+
+    from .model.robot import Grasp
+
+    model = robot.model.copy()
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, np.asarray(q_full, float))
+    fids = [robot.frame_id(h) for h in hands]
+    hMo = {h: data.oMf[f].actInv(oMo) for h, f in zip(hands, fids)}
+    first = model.frames[fids[0]]
+    jMo = first.placement * hMo[hands[0]]         # the object in the first hand's joint frame
+    model.inertias[first.parentJoint] = model.inertias[first.parentJoint] + \
+        jMo.act(pin.Inertia(float(mass), np.zeros(3), np.asarray(inertia, float)))
+    model.addFrame(pin.Frame("object", first.parentJoint, fids[0], jMo, pin.FrameType.OP_FRAME))
+    grasps = dict(robot.grasps)
+    for h, f in zip(hands[1:], fids[1:]):
+        name = f"grasp:{h}"
+        jMg = jMo * hMo[h].inverse()                # where hand h holds the object, on hand 1
+        gid = model.addFrame(pin.Frame(f"object_grasp:{h}", first.parentJoint, fids[0], jMg,
+                                       pin.FrameType.OP_FRAME))
+        grasps[name] = Grasp(name=name, frame=h, frame_id=int(f), object_frame=f"object_grasp:{h}",
+                             object_frame_id=int(gid))
+    meta = {"mass": float(mass), "inertia": np.asarray(inertia, float).tolist(), "hands": list(hands),
+            "placements": {h: M.homogeneous.tolist() for h, M in hMo.items()}}
+    return replace(robot, model=model, grasps=grasps), meta

@@ -119,7 +119,7 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
             break
         x = out.x
         ver = verify(problem, out.solution, dense_factor=int(disc.get("dense_factor", 10)),
-                     tol=tol, dyn_function=cache.get("dyn"))
+                     tol=tol, dyn_function=cache.get("dyn"), extra_points=out.extra_points)
         # collision pairs too close on the dense grid join the active set; the next solve is
         # linearized about this one
         new_pairs = sorted(set(ver.too_close_pairs) - set(forced))
@@ -134,12 +134,13 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None):
                 or rounds >= int(refine.get("max_rounds", 3))):
             break
         new = refinement_points(problem, ver, s_con, extra, tol)
-        if not new and not new_pairs:
+        if not new and not new_pairs and not ver.stale_linearization:
             break
         if progress is not None:
             print(f"refinement round {rounds + 1}: "
                   + ", ".join([f"{k} +{len(v)} points" for k, v in new.items()]
-                              + ([f"self_collision +{len(new_pairs)} pairs"] if new_pairs else [])),
+                              + ([f"self_collision +{len(new_pairs)} pairs"] if new_pairs else [])
+                              + (["self_collision relinearized"] if ver.stale_linearization else [])),
                   file=progress, flush=True)
         previous = (out, ver, extra)
         problem = next_problem
@@ -191,14 +192,16 @@ def sample_reference(problem, sol, rate: float, meta: dict | None = None):
     t = np.linspace(0.0, sol.T, n + 1)
     q, qd, qdd = sol.joints(t)
     setup = problem.setup
-    if setup.closed_legs:
-        from .numeric import close_legs
+    if setup.closed_legs or setup.closed_arms:
+        from .numeric import close_chains
 
         for k in range(len(t)):
-            q[k], qd[k], qdd[k] = close_legs(problem.robot, setup, q[k], qd[k], qdd[k])
+            q[k], qd[k], qdd[k] = close_chains(problem.robot, setup, q[k], qd[k], qdd[k])
     others = sol.wrenches(t)
     info = {"support": setup.support, "others": list(setup.extra_contacts), "rate": rate,
             "friction": setup.friction, "c_r": setup.c_r if setup.friction else None, **(meta or {})}
+    if problem.object is not None:
+        info["object"] = problem.object
     return reference_from_joint_motion(problem.robot, t, q, qd, qdd, support=setup.support,
                                        support_placement=setup.support_placement,
                                        other_wrenches=others, friction=setup.friction,

@@ -34,6 +34,11 @@ def posture_study(config: dict, name: str) -> dict:
     cs = copy.deepcopy(stability[0]) if stability else {"type": "contact_stability", "name": "contact_stability"}
     cs["contacts"] = None
     constraints.append(cs)
+    # a posture the motion starts or ends in is at rest: the study's rest-contact margins and
+    # self-collision apply to it too (defaults when the study does not list them)
+    for kind in ("rest_contacts", "self_collision"):
+        found = [c for c in config.get("constraints") or [] if c["type"] == kind]
+        constraints.append(copy.deepcopy(found[0]) if found else {"type": kind, "name": kind})
     for k, target in enumerate(spec.get("targets") or []):
         if target.get("position") is not None:
             constraints.append({"type": "body_position", "name": f"target_{k}_position",
@@ -50,7 +55,7 @@ def posture_study(config: dict, name: str) -> dict:
         "motion": {"duration": 1.0, "free_time": False, "contacts": contacts,
                    "initial_posture": spec["from"], "free_initial": True, "final_posture": "initial",
                    "rest_start": True, "rest_end": True, "rest_order": 2,
-                   "extra_masses": copy.deepcopy(motion.get("extra_masses") or []),
+                   "extra_masses": copy.deepcopy(motion.get("extra_masses") or []) + _object_masses(motion),
                    "fixed_joints": fixed},
         "discretization": {"degree": 3, "coefficients": 4, "integration_points": 2,
                            "constraint_points": 2, "dense_factor": 1, "convex_hull_limits": True,
@@ -63,26 +68,34 @@ def posture_study(config: dict, name: str) -> dict:
     }
 
 
+def _object_masses(motion: dict) -> list:
+    """A carried object in a static posture: its mass shared equally by the hands, as point
+    masses (the static split of a symmetric hold; the motion's grasp closure starts from it).
+    The study's posture targets fix the hands' placements, so both postures hold the object the
+    same way (build_problem checks the final one against the initial one)."""
+    obj = motion.get("object")
+    if not obj:
+        return []
+    share = float(obj["mass"]) / len(obj["hands"])
+    return [{"frame": h, "mass": share, "offset": [0.0, 0.0, 0.0]} for h in obj["hands"]]
+
+
 def solve_posture(config: dict, name: str, progress=None):
     """(posture spec usable as initial/final_posture, summary dict) for posture `name`."""
     from .problem.build import build_problem
-    from .solve import solve
-    from .verify import verify
 
     static = posture_study(config, name)
     try:
         problem = build_problem(static)
     except FieldError as exc:
         raise FieldError(("postures", name) + _inner_path(exc.path), exc.message) from None
-    out = solve(problem, np.linspace(0.0, 1.0, 2), options=static["solver"], progress=progress,
-                label=f"[posture {name}] ")
-    ver = verify(problem, out.solution, dense_factor=1)
+    out, ver = _solve_static(problem, static, name, progress)
     robot = problem.robot
     q = out.solution.joints(np.array([0.0]))[0][0]
-    if problem.setup.closed_legs:
-        from .numeric import close_legs
+    if problem.setup.closed_legs or problem.setup.closed_arms:
+        from .numeric import close_chains
 
-        q = close_legs(robot, problem.setup, q, 0 * q, 0 * q)[0]
+        q = close_chains(robot, problem.setup, q, 0 * q, 0 * q)[0]
     q = np.clip(q, robot.lower, robot.upper)  # IPOPT may relax bounds by ~1e-8
     joints = {j: float(v) for j, v in zip(robot.joint_names, q)}
     spec = {"from": config["postures"][name]["from"], "joints": joints}
@@ -101,6 +114,35 @@ def solve_posture(config: dict, name: str, progress=None):
                "deviation": out.criterion, "max_constraint_violation_dense": ver.max_violation,
                "violations_dense": ver.families, "joints": joints}
     return spec, summary
+
+
+def _solve_static(problem, static: dict, name: str, progress, rounds: int = 4):
+    """Solve a posture; its self-collision rows are linearized about the last iterate, so the
+    first solve goes without them and each later one about the previous posture, with the pairs
+    the check found too close (a posture is usually far from the posture it starts from)."""
+    import dataclasses
+
+    from .geometry.constraint import relinearized
+    from .solve import solve
+    from .verify import verify
+
+    s_con = np.linspace(0.0, 1.0, 2)
+    blocks = [b for b in problem.terms.blocks if b.family != "self_collision"]
+    first = dataclasses.replace(problem, terms=dataclasses.replace(problem.terms, blocks=blocks))
+    out = solve(first, s_con, options=static["solver"], progress=progress, label=f"[posture {name}] ")
+    ver = verify(problem, out.solution, dense_factor=1)
+    forced = list(ver.too_close_pairs)
+    for k in range(rounds):
+        if not out.converged or not [c for c in static["constraints"] if c["type"] == "self_collision"]:
+            break
+        if k and not ver.too_close_pairs and not ver.stale_linearization and ver.max_violation <= 0.01:
+            break
+        current = relinearized(problem, out.solution, forced)
+        out = solve(current, s_con, options=static["solver"], progress=progress, warm=out,
+                    label=f"[posture {name}, collision round {k + 1}] ")
+        ver = verify(current, out.solution, dense_factor=1)
+        forced = sorted(set(forced) | set(ver.too_close_pairs))
+    return out, ver
 
 
 def _inner_path(path: tuple) -> tuple:

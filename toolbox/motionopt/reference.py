@@ -32,7 +32,10 @@ class Reference:
     friction part. wrenches: contact name -> (N, 6) wrench the ground applies to the robot, in the
     contact frame (fx, fy, fz, mx, my, mz) [N, N m]. cop: contact name -> (N, 3) centre of pressure
     in the world. com: (N, 3) centre of mass; zmp: (N, 3) zero-moment point on the ground, world.
-    meta: free-form JSON-able facts (study hash, friction on/off, c_r, criterion terms, ...).
+    meta: free-form JSON-able facts (study hash, friction on/off, c_r, criterion terms, ...;
+    meta["object"]: a carried rigid object, docs/formulation.md). grasp: grasp name -> (N, 6)
+    wrench a carried object applies to a second holding hand, in that hand's frame (internal:
+    the first hand receives its opposite).
     """
 
     robot: str
@@ -51,6 +54,7 @@ class Reference:
     wrenches: dict[str, np.ndarray] = field(default_factory=dict)
     cop: dict[str, np.ndarray] = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+    grasp: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self):
         n_t, n_j = len(self.t), len(self.joint_names)
@@ -60,7 +64,7 @@ class Reference:
             arr = getattr(self, name)
             if arr.shape != (n_t, width):
                 raise ValueError(f"Reference.{name} has shape {arr.shape}, expected {(n_t, width)}")
-        for kind, width in (("wrenches", 6), ("cop", 3)):
+        for kind, width in (("wrenches", 6), ("cop", 3), ("grasp", 6)):
             for cname, arr in getattr(self, kind).items():
                 if arr.shape != (n_t, width):
                     raise ValueError(f"Reference.{kind}[{cname}] has shape {arr.shape}, "
@@ -97,6 +101,8 @@ class Reference:
             payload[f"wrench::{cname}"] = arr
         for cname, arr in self.cop.items():
             payload[f"cop::{cname}"] = arr
+        for name, arr in self.grasp.items():
+            payload[f"grasp::{name}"] = arr
         header = {"robot": self.robot, "joint_names": list(self.joint_names), "meta": self.meta,
                   "format": "motionopt.reference/1"}
         payload["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
@@ -120,8 +126,9 @@ class Reference:
         arrays = {name: np.array(data[name]) for name in _ARRAYS}
         wrenches = {k.split("::", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("wrench::")}
         cop = {k.split("::", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("cop::")}
+        grasp = {k.split("::", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("grasp::")}
         return cls(robot=header["robot"], joint_names=tuple(header["joint_names"]),
-                   wrenches=wrenches, cop=cop, meta=header.get("meta", {}), **arrays)
+                   wrenches=wrenches, cop=cop, meta=header.get("meta", {}), grasp=grasp, **arrays)
 
     def equals(self, other: "Reference", atol: float = 0.0) -> bool:
         """Same names and arrays (to `atol`); used by round-trip tests."""
@@ -132,7 +139,7 @@ class Reference:
             if isinstance(a, np.ndarray):
                 if a.shape != b.shape or not np.allclose(a, b, atol=atol, rtol=0):
                     return False
-            elif isinstance(a, dict) and f.name in ("wrenches", "cop"):
+            elif isinstance(a, dict) and f.name in ("wrenches", "cop", "grasp"):
                 if a.keys() != b.keys() or any(not np.allclose(a[k], b[k], atol=atol, rtol=0) for k in a):
                     return False
         return True

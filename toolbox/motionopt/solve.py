@@ -101,9 +101,10 @@ def default_guess(problem: MotionProblem) -> np.ndarray:
     ramp = problem.spline.greville()[:, None]
     C = q0[None, :] * (1 - ramp) + qf[None, :] * ramp
     wrenches = {}
-    if lay.wrench_contacts:
-        share = robot.total_mass * 9.81 / (len(lay.wrench_contacts) + 1)
-        for c in lay.wrench_contacts:
+    ground = [c for c in lay.wrench_contacts if c not in robot.grasps]  # grasps start at zero
+    if ground:
+        share = robot.total_mass * 9.81 / (len(ground) + 1)
+        for c in ground:
             W = np.zeros((lay.n_wrench_coef, 6))
             W[:, 2] = share
             wrenches[c] = W

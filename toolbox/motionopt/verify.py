@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .numeric import close_legs, friction_torque, support_base_state, support_wrench
+from .numeric import close_chains, friction_torque, support_base_state, support_wrench
 from .problem.build import MotionProblem
 from .solution import Solution
 
@@ -37,7 +37,7 @@ class PointNumeric:
         model = robot.model
         data = robot.new_data()  # this point's workspace, also lent to the numeric helpers
         q, qd, qdd = (a[0] for a in sol.joints(np.array([t])))
-        q, qd, qdd = close_legs(robot, setup, q, qd, qdd, data=data)
+        q, qd, qdd = close_chains(robot, setup, q, qd, qdd, data=data)
         self.t = float(t)
         self.q, self.qd, self.qdd, self.T = q, qd, qdd, sol.T
         self.q_s, self.q_ss = qd * sol.T, qdd * sol.T ** 2
@@ -101,10 +101,13 @@ class Verification:
     contact_drift: float = 0.0           # m: worst distance of an extra contact from its place
     contact_drift_at: float | None = None  # s of that worst distance
     contact_drift_rotation: float = 0.0  # rad: worst rotation of an extra contact
+    object_drift: float = 0.0            # m: worst distance of a second hand from its grasp
+    object_drift_rotation: float = 0.0   # rad: worst rotation of a second hand from its grasp
     dynamics_residual: float = 0.0
     energy: dict = field(default_factory=dict)
     n_dense: int = 0
     too_close_pairs: list = field(default_factory=list)  # collision pairs below their margin
+    stale_linearization: bool = False  # a linearized term is violated at its own points
     min_self_distance: dict = field(default_factory=dict)  # distance [m], pair, s on the dense grid
 
     @property
@@ -119,8 +122,9 @@ def _violation(g, lb, ub, limit):
 
 
 def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol: float = 0.01,
-           dyn_function=None) -> Verification:
-    """Dense check of `sol`; `dyn_function(z) -> y` (optional) for the dynamics residual."""
+           dyn_function=None, extra_points: dict | None = None) -> Verification:
+    """Dense check of `sol`; `dyn_function(z) -> y` (optional) for the dynamics residual;
+    `extra_points`: the refinement points each term held at (term name -> s values)."""
     import pinocchio as pin
 
     robot = problem.robot
@@ -144,9 +148,11 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
         if b.family == "self_collision":  # the truth: coal distances of every candidate pair
             from .geometry.constraint import dense_check
 
-            check = dense_check(problem, b, [pt.q_full for pt in points], s_dense, tol)
+            held = np.union1d(sol.s_con, (extra_points or {}).get(b.name, []))
+            check = dense_check(problem, b, [pt.q_full for pt in points], s_dense, tol, held)
             _record(out, b.family, check.violations, tol, b.name, points=check.refine)
             out.too_close_pairs = sorted(set(out.too_close_pairs) | check.too_close)
+            out.stale_linearization = out.stale_linearization or check.stale
             d, pair, s = check.minimum
             out.min_self_distance = {"distance": d, "pair": pair, "s": s}
             continue
@@ -171,13 +177,22 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
             if drift > out.contact_drift:
                 out.contact_drift, out.contact_drift_at = drift, float(s)
             out.contact_drift_rotation = max(out.contact_drift_rotation, turn)
+    # the hands holding a carried object keep their relative placement (the grasp closure)
+    for name in problem.setup.grasps:
+        grasp = robot.grasps[name]
+        for pt in points:
+            R, p = pt.frame_placement(grasp.frame_id)
+            Rg, pg = pt.frame_placement(grasp.object_frame_id)
+            out.object_drift = max(out.object_drift, float(np.linalg.norm(p - pg)))
+            out.object_drift_rotation = max(out.object_drift_rotation,
+                                            float(np.linalg.norm(pin.log3(Rg.T @ R))))
     if dyn_function is not None:
         res = 0.0
         u_max = robot.actuators.u_max
         for pt in points:
             scale = problem.setup.wrench_scale
             z = np.concatenate([pt.q, pt.q_s, pt.q_ss,
-                                *[pt.w[c] / scale for c in problem.setup.extra_contacts], [pt.T]])
+                                *[pt.w[c] / scale for c in problem.setup.wrench_names], [pt.T]])
             y = np.array(dyn_function(z)).ravel()
             res = max(res, float(np.max(np.abs(y[: robot.n_joints] - pt.tau_m) / u_max)))
         out.dynamics_residual = res

@@ -70,13 +70,13 @@ _CACHE: dict = {}
 def collision_model(robot) -> CollisionModel | None:
     """The robot's collision model (None when its URDF has no collision shapes), built once per
     robot model object (about 0.5 s for Talos: geometry loading and hulls)."""
-    key = (id(robot.model), str(robot.urdf))
-    hit = _CACHE.get(key)
-    if hit is not None and hit[0] is robot.model:
-        return hit[1]
-    model = _build(robot)
-    _CACHE[key] = (robot.model, model)
-    return model
+    # the geometry depends on the URDF, the locked joints and the rest posture, not on masses or
+    # frames a carried object adds to a copy of the model
+    key = (str(robot.urdf), tuple(sorted(robot.locked_joints.items())), robot.floating_base,
+           robot.model.njoints)
+    if key not in _CACHE:
+        _CACHE[key] = _build(robot)
+    return _CACHE[key]
 
 
 def _reduced_geometry(robot):

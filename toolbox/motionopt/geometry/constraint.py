@@ -29,7 +29,8 @@ import numpy as np
 from .collision_model import CollisionModel, collision_model
 from .distance import body_distances, body_witnesses
 
-K_VERTICES = 8          # support vertices of body b kept per pair and point
+K_VERTICES = 16         # support vertices of body b kept per pair and point
+SUPPORT_CONES = ((np.radians(12.0), 7), (np.radians(25.0), 8))  # half-angle, directions
 PARAMS_PER_PAIR = 4 + 3 * K_VERTICES
 
 
@@ -67,12 +68,34 @@ def pair_params(cm: CollisionModel, witness, pair) -> np.ndarray:
     Ra, Rb = witness.rotations
     n_a = Ra.T @ n_world
     h_a = float(np.max(A.vertices @ n_a))
-    n_b = Rb.T @ n_world
-    order = np.argsort(B.vertices @ n_b)
-    V = B.vertices[order[:K_VERTICES]]
-    if len(V) < K_VERTICES:  # small hulls: repeat the nearest vertex
-        V = np.vstack([V, np.repeat(V[:1], K_VERTICES - len(V), axis=0)])
+    V = support_vertices(B.vertices, Rb.T @ n_world)
     return np.concatenate([n_a, [h_a], V.ravel()])
+
+
+def support_vertices(vertices: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """K_VERTICES vertices of a hull (its frame) that are nearest along direction n or along the
+    directions of two cones about n (SUPPORT_CONES half-angles): the vertices that become the
+    support when the body turns by up to about the widest angle relative to n, so the row stays
+    a lower bound of the distance while the solve moves away from its linearization. Repeated
+    when fewer are distinct."""
+    n = n / np.linalg.norm(n)
+    u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(n, u)
+    directions = [n]
+    for angle, count in SUPPORT_CONES:
+        for k in range(count):
+            phi = 2 * np.pi * (k + 0.5 * (angle > SUPPORT_CONES[0][0])) / count
+            directions.append(np.cos(angle) * n + np.sin(angle) * (np.cos(phi) * u + np.sin(phi) * w))
+    picked = []
+    for d in directions:
+        k = int(np.argmin(vertices @ d))
+        if k not in picked:
+            picked.append(k)
+    V = vertices[picked[:K_VERTICES]]
+    if len(V) < K_VERTICES:
+        V = np.vstack([V, np.repeat(V[:1], K_VERTICES - len(V), axis=0)])
+    return V
 
 
 def _root_placement(pt, fid):
@@ -156,13 +179,13 @@ def default_linearization(ctx) -> Linearization:
 def support_configuration(robot, setup, qj) -> np.ndarray:
     """Full configuration of joint values qj with the base holding the support contact still
     (closing legs solved), or the fixed-base configuration."""
-    from ..numeric import close_legs, support_base_state
+    from ..numeric import close_chains, support_base_state
 
     qj = np.asarray(qj, float)
     if not robot.floating_base or setup.support is None:
         return robot.configuration(qj)
     zero = np.zeros_like(qj)
-    qj, _, _ = close_legs(robot, setup, qj, zero, zero)
+    qj, _, _ = close_chains(robot, setup, qj, zero, zero)
     fid = robot.contacts[setup.support].frame_id
     q, _, _ = support_base_state(robot, fid, setup.support_placement, qj, zero, zero)
     return q
@@ -216,7 +239,7 @@ def relinearized(problem, sol, forced=()):
     return dataclasses.replace(problem, terms=terms)
 
 
-def dense_check(problem, block, configurations, s_values, tol: float):
+def dense_check(problem, block, configurations, s_values, tol: float, s_con=()):
     """The truth for a self_collision block on the dense grid, as a DenseCollision: coal's
     signed distance between the hulls of the geometry objects of every candidate pair (active in
     the block or not), per dense point."""
@@ -227,6 +250,7 @@ def dense_check(problem, block, configurations, s_values, tol: float):
     limit = float(block.limit[0]) if len(block.limit) else 0.01
     active = set(block.labels)
     out = DenseCollision()
+    at_points = []  # (s, violated by an active pair)
     for q, s in zip(configurations, s_values):
         v_all = v_active = 0.0
         for pair, dist in self_distances(cm, problem.robot, q, screen=margin + 0.05).items():
@@ -240,15 +264,27 @@ def dense_check(problem, block, configurations, s_values, tol: float):
             if dist < out.minimum[0]:
                 out.minimum = (dist, name, float(s))
         out.violations.append((v_all, float(s)))
-        if v_active > tol:
-            out.refine.append(float(s))
+        at_points.append((float(s), v_active > tol))
+    # a violation at the block's own points means its linearization is stale (solve again about
+    # this iterate); between points that hold, it is sampling (refinement points there)
+    own = np.union1d(s_con, [])
+    held = {round(s, 9): not bad for s, bad in at_points if np.any(np.abs(own - s) < 1e-9)}
+    out.stale = not all(held.values()) if held else False
+    for s, bad in at_points:
+        if not bad or round(s, 9) in held:
+            continue
+        k = np.searchsorted(own, s)
+        left, right = own[max(k - 1, 0)], own[min(k, len(own) - 1)]
+        if held.get(round(left, 9), True) and held.get(round(right, 9), True):
+            out.refine.append(s)
     return out
 
 
 @dataclass
 class DenseCollision:
     """violations: (worst relative violation over every pair, s) per dense point; refine: the
-    points where an active pair is violated (refinement points of the block); too_close: pairs
+    points where an active pair is violated between points where the block holds (refinement
+    points); stale: an active pair is violated where the block holds; too_close: pairs
     not in the block that came below their margin (they join it); minimum: (distance [m],
     pair, s)."""
 
@@ -256,3 +292,4 @@ class DenseCollision:
     refine: list = field(default_factory=list)
     too_close: set = field(default_factory=set)
     minimum: tuple = (np.inf, None, None)
+    stale: bool = False   # an active pair violated at a point where the block holds

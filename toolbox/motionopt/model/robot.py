@@ -39,6 +39,22 @@ class Contact:
 
 
 @dataclass(frozen=True)
+class Grasp:
+    """A second hand holding a rigid object that the first hand carries (a closed chain).
+
+    `frame` (id `frame_id`): the second hand's frame; `object_frame` (id `object_frame_id`): the
+    frame on the first hand's body where the second hand holds the object (they coincide while
+    the grasp holds). A grasp wrench w (the object on the second hand, in its frame) acts at
+    `frame` and, reversed, at `object_frame`: internal, it cancels in the total wrench."""
+
+    name: str
+    frame: str
+    frame_id: int
+    object_frame: str
+    object_frame_id: int
+
+
+@dataclass(frozen=True)
 class Actuators:
     """Per actuated joint parameters, arrays of shape (n_joints,) in `RobotModel.joint_names` order.
 
@@ -80,6 +96,7 @@ class RobotModel:
     contacts: dict[str, Contact]
     locked_joints: dict[str, float]
     postures: dict[str, np.ndarray] = field(default_factory=dict)
+    grasps: dict[str, Grasp] = field(default_factory=dict)  # a carried object's closed chains
 
     @property
     def nq(self) -> int:

@@ -37,6 +37,7 @@ class MotionProblem:
     free_time: bool
     duration_bounds: tuple[float, float]
     joint_bounds: tuple[np.ndarray, np.ndarray]
+    object: dict | None = None  # the carried rigid object (reference.meta["object"])
 
     @property
     def robot(self) -> RobotModel:
@@ -200,16 +201,22 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     extra = tuple(contacts[1:] if robot.floating_base else contacts)
     closed_legs = _closed_legs(robot, contacts[0] if contacts else None, extra,
                                motion.get("closure", "auto"), fixed)
+    object_meta = None
+    if motion.get("object"):
+        robot, object_meta = _carried_object(robot, motion["object"], q_init)
+    closed_arms = _closed_arms(robot, contacts[0] if contacts else None, fixed, closed_legs, q_init)
+    if closed_arms and final_spec not in ("initial", "free"):
+        _check_final_grasp(robot, q_final)
     friction = config.get("friction") or {}
     setup = MotionSetup(robot=robot, support=contacts[0] if (contacts and robot.floating_base) else None,
-                        extra_contacts=extra, closed_legs=closed_legs,
+                        extra_contacts=extra, closed_legs=closed_legs, closed_arms=closed_arms,
                         support_placement=placements.get(contacts[0]) if contacts else None,
                         contact_placements=placements, friction=bool(friction.get("enabled", True)),
                         c_r=float(friction.get("c_r", 100.0)),
                         wrench_scale=float(robot.total_mass * 9.81))
 
     spline = BSpline(int(disc.get("degree", 3)), int(disc["coefficients"]))
-    wrench_spline = BSpline(spline.degree, spline.n) if setup.extra_contacts else None
+    wrench_spline = BSpline(spline.degree, spline.n) if setup.wrench_names else None
     free_initial = bool(motion.get("free_initial", False))
     layout = build_layout(
         spline.n, spline.degree, robot.joint_names,
@@ -217,7 +224,7 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
         final=("initial" if final_spec == "initial" else None if final_spec == "free"
                else q_final[robot.q_index]),
         rest_start=bool(motion.get("rest_start", True)), rest_end=bool(motion.get("rest_end", True)),
-        fixed=fixed, wrench_contacts=setup.extra_contacts,
+        fixed=fixed, wrench_contacts=setup.wrench_names,
         n_wrench_coef=wrench_spline.n if wrench_spline else 0,
         free_time=bool(motion.get("free_time", False)),
         rest_order=int(motion.get("rest_order", 2)),
@@ -255,7 +262,109 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     return MotionProblem(config=config, setup=setup, spline=spline, wrench_spline=wrench_spline,
                          layout=layout, terms=terms, initial_q=q_init, final_q=q_final,
                          duration=float(motion["duration"]), free_time=layout.free_time,
-                         duration_bounds=bounds, joint_bounds=(lo, hi))
+                         duration_bounds=bounds, joint_bounds=(lo, hi), object=object_meta)
+
+
+def _carried_object(robot: RobotModel, spec: dict, q_init: np.ndarray):
+    """The robot carrying the study's rigid object (numeric.with_object) and its description.
+    The object's frame: centred at `position` (default: the midpoint of the hands) with the
+    world's axes, at the initial posture."""
+    import pinocchio as pin
+
+    from ..numeric import object_inertia, with_object
+
+    path = ("motion", "object")
+    hands = list(spec.get("hands") or [])
+    for k, h in enumerate(hands):
+        if not robot.model.existFrame(h):
+            extra = did_you_mean(str(h), [f.name for f in robot.model.frames])
+            raise FieldError(path + ("hands", k), f"unknown frame '{h}' for robot '{robot.name}'{extra}")
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q_init)
+    centre = spec.get("position")
+    if centre is None:
+        centre = np.mean([data.oMf[robot.model.getFrameId(h)].translation for h in hands], axis=0)
+    oMo = pin.SE3(np.eye(3), np.asarray(centre, float))
+    mass = float(spec["mass"])
+    inertia = object_inertia(mass, spec.get("size"), spec.get("inertia"))
+    robot, meta = with_object(robot, hands, mass, inertia, oMo, q_init)
+    meta["size"] = list(spec["size"]) if spec.get("size") is not None else None
+    return robot, meta
+
+
+def _check_final_grasp(robot: RobotModel, q_final, tol: float = 1e-4):
+    """A given final posture must hold the object as the initial one does (each second hand at
+    its grasp frame), else no motion can reach it."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q_final)
+    for grasp in robot.grasps.values():
+        err = pin.log6(data.oMf[grasp.object_frame_id].actInv(data.oMf[grasp.frame_id])).vector
+        if np.max(np.abs(err)) > tol:
+            raise FieldError(("motion", "final_posture"), f"the final posture does not hold the object "
+                             f"as the initial one: '{grasp.frame}' is {np.linalg.norm(err[:3]):.3g} m and "
+                             f"{np.linalg.norm(err[3:]):.3g} rad from its grasp (expected the same hand "
+                             "placements relative to each other)")
+
+
+def _closed_arms(robot: RobotModel, support, fixed: dict, closed_legs, q_init) -> tuple:
+    """(grasp, ArmChain, guess dof) for each second hand on a carried object: its arm's joints
+    (but the upper-arm roll) follow from the first hand (closed form, dynamics/arm_ik.py). The
+    elbow's Newton guess is the first hand's arm's elbow when that arm has the same shape."""
+    if not robot.grasps:
+        return ()
+    from ..dynamics.arm_ik import arm_chain
+    from .point import tree_of
+
+    tree = tree_of(robot)
+    path = ("motion", "object", "hands")
+    taken = set(d for _, chain in closed_legs for d in chain.dofs)
+    if support is not None and robot.floating_base:
+        taken |= set(tree.joints[j].dof for j in tree.support_path(robot.contacts[support].frame_id))
+    out = []
+    for name, grasp in robot.grasps.items():
+        try:
+            chain = arm_chain(tree, grasp.frame_id)
+        except ValueError as exc:
+            raise FieldError(path, f"the arm of '{grasp.frame}' cannot close the grasp: {exc}") from None
+        clash = [robot.joint_names[d] for d in chain.driven if d in fixed or d in taken]
+        if clash:
+            raise FieldError(path, f"joint '{clash[0]}' holds the object with '{grasp.frame}' (its "
+                             "arm follows from the other hand): do not fix it or close a leg with it")
+        first = robot.model.frames[robot.model.getFrameId(grasp.object_frame)]
+        try:
+            other = arm_chain(tree, int(first.parentFrame))
+            guess = other.dofs[3]
+        except ValueError:
+            guess = chain.dofs[3]
+        chain = _with_branch(robot, chain, grasp, q_init)
+        out.append((name, chain, guess))
+    return tuple(out)
+
+
+def _with_branch(robot, chain, grasp, q_init):
+    """The chain with the elbow branch that reproduces the initial posture (closed form)."""
+    import dataclasses
+
+    import casadi as ca
+    import pinocchio as pin
+
+    from ..dynamics.arm_ik import arm_angles
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q_init)
+    oMp, goal = data.oMi[chain.parent], data.oMf[grasp.object_frame_id]
+    q = q_init[robot.q_index[list(chain.dofs)]]
+    best = None
+    for branch in (-1.0, 1.0):
+        c = dataclasses.replace(chain, branch=branch)
+        ang = np.array(arm_angles(c, ca.DM(oMp.rotation), ca.DM(oMp.translation), ca.DM(goal.rotation),
+                                  ca.DM(goal.translation), float(q[2]), float(q[3]))).ravel()
+        err = float(np.max(np.abs(ang - q))) if np.all(np.isfinite(ang)) else np.inf
+        if best is None or err < best[0]:
+            best = (err, c)
+    return best[1]
 
 
 def _closed_legs(robot: RobotModel, support: str, extra: tuple[str, ...], mode: str,

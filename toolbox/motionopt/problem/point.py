@@ -53,7 +53,7 @@ class PointSymbols:
         self.q = ca.SX.sym("q", n)
         self.q_s = ca.SX.sym("q_s", n)
         self.q_ss = ca.SX.sym("q_ss", n)
-        self.w = {c: ca.SX.sym(f"w_{c}", 6) for c in setup.extra_contacts}
+        self.w = {c: ca.SX.sym(f"w_{c}".replace(":", "_"), 6) for c in setup.wrench_names}
         self.T = ca.SX.sym("T")
         self.c_r = ca.SX.sym("c_r")
         self.friction_scale = ca.SX.sym("friction_scale")
@@ -62,32 +62,47 @@ class PointSymbols:
         self.split = split_dynamics
         n_y = n + (6 if self.floating else 0)
         self.y = ca.SX.sym("y", n_y) if split_dynamics else None
-        if setup.closed_legs:
-            # z keeps the splines of every joint; a closing leg's entries are placeholders and
-            # q, q_s, q_ss below are the joints with that leg computed from the others
+        if setup.closed_legs or setup.closed_arms:
+            # z keeps the splines of every joint; a closing leg's (arm's) entries are placeholders
+            # and q, q_s, q_ss below are the joints with that leg computed from the others
             self.q, self.q_s, self.q_ss = self._close_legs(self.q, self.q_s, self.q_ss)
 
     def _close_legs(self, q, q_s, q_ss):
         """Joints with each closing leg from its closed-form IK (base from the support foot) and
         its s-derivatives by the chain rule: q_c = ik(q), q_c,s = J q_s, q_c,ss = J q_ss + J_s q_s."""
         from ..dynamics import spatial as sp
+        from ..dynamics.arm_ik import arm_angles
         from ..dynamics.leg_ik import leg_angles, parent_placement
 
         setup, tree = self.setup, self.tree
-        fid = self.robot.contacts[setup.support].frame_id
-        # the base pose that holds the support still: oMb = oMs * bMs(q)^-1
-        base = sp.se3_compose(_se3(setup.support_placement),
-                              sp.se3_inverse(dyn.frame_in_base(tree, fid, q)))
+        if self.floating:
+            fid = self.robot.contacts[setup.support].frame_id
+            # the base pose that holds the support still: oMb = oMs * bMs(q)^-1
+            base = sp.se3_compose(_se3(setup.support_placement),
+                                  sp.se3_inverse(dyn.frame_in_base(tree, fid, q)))
+        else:
+            base = (np.eye(3).tolist(), [0.0, 0.0, 0.0])
         entries = [[q[i] for i in range(self.n)], [q_s[i] for i in range(self.n)],
                    [q_ss[i] for i in range(self.n)]]
+
+        def put(dofs, ang):
+            ang_s = ca.jtimes(ang, q, q_s)
+            ang_ss = ca.jtimes(ang_s, ca.vertcat(q, q_s), ca.vertcat(q_s, q_ss))
+            for k, d in enumerate(dofs):
+                entries[0][d], entries[1][d], entries[2][d] = ang[k], ang_s[k], ang_ss[k]
+
         for contact, chain in setup.closed_legs:
             target = setup.contact_placements[contact]
             Rp, pp = parent_placement(tree, chain, base, q)
-            ang = leg_angles(chain, Rp, pp, ca.DM(target.rotation), ca.DM(target.translation))
-            ang_s = ca.jtimes(ang, q, q_s)
-            ang_ss = ca.jtimes(ang_s, ca.vertcat(q, q_s), ca.vertcat(q_s, q_ss))
-            for k, d in enumerate(chain.dofs):
-                entries[0][d], entries[1][d], entries[2][d] = ang[k], ang_s[k], ang_ss[k]
+            put(chain.dofs, leg_angles(chain, Rp, pp, ca.DM(target.rotation), ca.DM(target.translation)))
+        for name, chain, guess in setup.closed_arms:
+            # the second hand's target: where it holds the object, on the first hand (neither
+            # depends on a closing leg's joints nor on this arm's)
+            gid = self.robot.grasps[name].object_frame_id
+            Rt, pt = dyn.frame_placement_from_base(tree, base, q, gid)
+            Rp, pp = parent_placement(tree, chain, base, q)
+            ang = arm_angles(chain, Rp, pp, Rt, pt, q[chain.free], q[guess])
+            put(chain.driven, ca.vertcat(*[ang[k] for k in range(7) if k != 2]))
         return tuple(ca.vertcat(*e) for e in entries)
 
     # ---- layout of z -------------------------------------------------------------------------
@@ -118,7 +133,17 @@ class PointSymbols:
                                       self.q, self.qd, self.qdd, with_frame_in_base=True)
 
     def _fext(self):
-        return {self.robot.contacts[c].frame_id: self.wrench(c) for c in self.w}
+        """frame id -> wrench in that frame: extra contacts, and each grasp's pair (the object on
+        the second hand, and its opposite where that hand holds the object)."""
+        out = {}
+        for c in self.w:
+            grasp = self.robot.grasps.get(c)
+            if grasp is None:
+                out[self.robot.contacts[c].frame_id] = self.wrench(c)
+            else:
+                out[grasp.frame_id] = self.wrench(c)
+                out[grasp.object_frame_id] = -self.wrench(c)
+        return out
 
     @cached_property
     def dynamics(self):

@@ -32,11 +32,23 @@ class MotionSetup:
     c_r: float
     wrench_scale: float = 1.0  # N: extra-contact wrench variables are in units of the robot's weight
     closed_legs: tuple = ()    # (contact, dynamics.leg_ik.LegChain): extra contacts closed by leg IK
+    closed_arms: tuple = ()    # (grasp name, dynamics.arm_ik.ArmChain, guess dof): second hands
+    #                            on a carried object, their arm computed from the first hand
 
     @property
     def driven_dofs(self) -> tuple[int, ...]:
-        """Joint indices computed from the others (closing legs), not free splines."""
-        return tuple(d for _, chain in self.closed_legs for d in chain.dofs)
+        """Joint indices computed from the others (closing legs and arms), not free splines."""
+        return (tuple(d for _, chain in self.closed_legs for d in chain.dofs)
+                + tuple(d for _, chain, _ in self.closed_arms for d in chain.driven))
+
+    @property
+    def grasps(self) -> tuple[str, ...]:
+        return tuple(name for name, _, _ in self.closed_arms)
+
+    @property
+    def wrench_names(self) -> tuple[str, ...]:
+        """Every wrench with spline variables: extra contacts, then grasps of a carried object."""
+        return self.extra_contacts + self.grasps
 
     @property
     def closed_contacts(self) -> tuple[str, ...]:

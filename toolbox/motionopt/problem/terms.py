@@ -207,11 +207,18 @@ def _joint_limits(spec, ctx, path, terms):
     limit = np.where(limit > 0, limit, 1.0)
     if ctx.convex_hull:
         terms.coefficient_bounds.append(CoefficientBounds(_name(spec), "joint_limits", 0, lo, hi))
-        lo_closing = lo.copy()
+        lo_closing, hi_closing = lo.copy(), hi.copy()
         for _, chain in ctx.setup.closed_legs:  # the closed form is singular at a straight knee
             knee = chain.dofs[3]
             lo_closing[knee] = max(lo_closing[knee], KNEE_MARGIN)
-        _driven_rows(ctx, terms, _name(spec), "joint_limits", lambda pt: pt.q, lo_closing, hi, limit)
+        for _, chain, _ in ctx.setup.closed_arms:  # ... and its arm twin at a straight elbow
+            elbow = chain.dofs[3]
+            if ctx.initial_q[robot.q_index[elbow]] < 0:
+                hi_closing[elbow] = min(hi_closing[elbow], -KNEE_MARGIN)
+            else:
+                lo_closing[elbow] = max(lo_closing[elbow], KNEE_MARGIN)
+        _driven_rows(ctx, terms, _name(spec), "joint_limits", lambda pt: pt.q, lo_closing, hi_closing,
+                     limit)
     else:
         terms.blocks.append(Block(_name(spec), "joint_limits", lambda pt: pt.q, lo, hi, limit,
                                   labels=robot.joint_names))

@@ -166,6 +166,23 @@ class ExtraMass(Model):
     offset: Vec3 = (0.0, 0.0, 0.0)
 
 
+class CarriedObject(Model):
+    """A rigid object held by one or two hands: its weight and inertia act at its centre, and
+    with two hands their relative placement stays fixed (a closed chain through the object)."""
+
+    mass: Positive
+    hands: Annotated[tuple[Name, ...], Field(min_length=1, max_length=2)]
+    size: Optional[tuple[Positive, Positive, Positive]] = None     # box [m]: default inertia, plots, plant
+    inertia: Optional[tuple[NonNegative, NonNegative, NonNegative]] = None  # about its centre [kg m2]
+    position: Optional[Vec3] = None   # world centre at the initial posture; default: the hands' midpoint
+
+    @model_validator(mode="after")
+    def _check(self):
+        if len(set(self.hands)) != len(self.hands):
+            raise field_error(("hands",), "a hand is listed twice (expected one or two frames)")
+        return self
+
+
 # ---- sections -------------------------------------------------------------------------------
 
 
@@ -181,6 +198,7 @@ class Motion(Model):
     rest_end: Bool = True
     rest_order: Annotated[Int, Field(ge=1, le=2)] = 2   # 1: zero velocity; 2: zero velocity and acceleration
     extra_masses: tuple[ExtraMass, ...] = ()
+    object: Optional[CarriedObject] = None
     fixed_joints: Map(FixedValue) = Field(default_factory=lambda: FrozenDict())
     # how further contacts stay on the ground: "ik" computes the closing leg's joints in closed
     # form from the base (exact everywhere, no equality rows), "equality" adds closure equalities
