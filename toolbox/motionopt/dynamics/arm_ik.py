@@ -27,7 +27,7 @@ from .tree import REVOLUTE, KinematicTree
 
 _AXES = (2, 0, 2, 1, 2, 0, 1)  # z, x, z shoulder; y elbow; z, x, y wrist
 _TOL = 1e-9
-NEWTON_STEPS = 5
+NEWTON_STEPS = 6
 ELBOW_MARGIN = 0.05  # rad: the elbow stays this bent (the wrist-distance equation is flat straight)
 
 
@@ -51,6 +51,15 @@ class ArmChain:
     b: tuple
     hand: tuple
     branch: float = -1.0
+
+    @property
+    def straight(self) -> float:
+        """The elbow angle [rad] at which the arm is straight (wrist farthest from the shoulder
+        point): the wrist-distance equation is flat there, and past it the elbow bends the other
+        way. Keep the elbow on one side, away from it (joint limits of closing arms)."""
+        ax, _, az = self.a
+        bx, _, bz = self.b
+        return float(np.arctan2(ax * bz - az * bx, ax * bx + az * bz))
 
     @property
     def free(self) -> int:

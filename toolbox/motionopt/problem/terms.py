@@ -213,10 +213,10 @@ def _joint_limits(spec, ctx, path, terms):
             lo_closing[knee] = max(lo_closing[knee], KNEE_MARGIN)
         for _, chain, _ in ctx.setup.closed_arms:  # ... and its arm twin at a straight elbow
             elbow = chain.dofs[3]
-            if ctx.initial_q[robot.q_index[elbow]] < 0:
-                hi_closing[elbow] = min(hi_closing[elbow], -KNEE_MARGIN)
+            if ctx.initial_q[robot.q_index[elbow]] < chain.straight:
+                hi_closing[elbow] = min(hi_closing[elbow], chain.straight - KNEE_MARGIN)
             else:
-                lo_closing[elbow] = max(lo_closing[elbow], KNEE_MARGIN)
+                lo_closing[elbow] = max(lo_closing[elbow], chain.straight + KNEE_MARGIN)
         _driven_rows(ctx, terms, _name(spec), "joint_limits", lambda pt: pt.q, lo_closing, hi_closing,
                      limit)
     else:

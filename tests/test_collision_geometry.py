@@ -1,0 +1,178 @@
+"""Talos' self-collision geometry against coal and Pinocchio: hulls that contain the meshes, the
+candidate pairs (adjacent and SRDF pairs left out), signed distances of the hulls, and the
+optimizer's linearized gap rows: a lower bound of coal's distance near their linearization point,
+equal to it (up to the soft minimum) at that point, with derivatives that match finite
+differences. No solve."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from motionopt.geometry import collision_model
+from motionopt.geometry.constraint import (PARAMS_PER_PAIR, Linearization, pair_gaps, pair_params,
+                                           support_configuration)
+from motionopt.geometry.distance import body_witnesses, self_distances
+from motionopt.model import load_robot
+from motionopt.problem.build import build_problem
+from motionopt.problem.point import PointSymbols
+
+from optim_cases import study_config
+
+
+@pytest.fixture(scope="module")
+def talos():
+    return load_robot("talos")
+
+
+@pytest.fixture(scope="module")
+def cm(talos):
+    return collision_model(talos)
+
+
+def _coal_distance(cm, robot, q, pair):
+    """Independent of motionopt's screening: every geometry-object pair of a body pair by coal on
+    the objects' own convex hulls, placements by pinocchio.updateGeometryPlacements."""
+    import coal
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    gdata = pin.GeometryData(cm.geometry)
+    pin.updateGeometryPlacements(robot.model, data, cm.geometry, gdata, q)
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    best = np.inf
+    for i, j in cm.shape_pairs[pair]:
+        # the hull shapes are in their joint's frame: place them at the joint, not at oMg
+        Mi = data.oMi[cm.geometry.geometryObjects[i].parentJoint]
+        Mj = data.oMi[cm.geometry.geometryObjects[j].parentJoint]
+        best = min(best, coal.distance(cm.hull_shapes[i], Mi, cm.hull_shapes[j], Mj, req, coal.DistanceResult()))
+    return best
+
+
+def test_pairs_leave_out_adjacent_srdf_and_touching(talos, cm):
+    names = {frozenset(p.split("|")) for p in (cm.pair_name(p) for p in cm.pairs)}
+    # adjacent bodies (parent-child joints) are never candidates
+    assert frozenset(("leg_left_3_link", "leg_left_4_link")) not in names
+    assert ("leg_left_3_link", "leg_left_4_link") in cm.excluded["adjacent"]
+    # the SRDF disables arm_left_1 / arm_left_3 ("Never"): not a candidate, reported as srdf
+    assert frozenset(("arm_left_1_link", "arm_left_3_link")) not in names
+    assert ("arm_left_1_link", "arm_left_3_link") in cm.excluded["srdf"]
+    # what the kick drove into each other is a candidate
+    assert frozenset(("base_link", "arm_left_5_link")) in names
+    assert frozenset(("leg_left_6_link", "leg_right_6_link")) in names
+    total = len(cm.bodies) * (len(cm.bodies) - 1) // 2
+    assert len(cm.pairs) + sum(len(v) for v in cm.excluded.values()) == total
+    assert all(d > 0 for d in cm.rest_distance.values())  # nothing touches at half-sitting
+    assert cm.rest_posture == "half_sitting"
+
+
+def test_body_hulls_contain_their_meshes(talos, cm):
+    """Every mesh vertex of a body, placed by Pinocchio's geometry model, is inside (or on) the
+    body hull: the hull's facet planes bound it."""
+    from scipy.spatial import ConvexHull
+
+    for body in cm.bodies:
+        hull = ConvexHull(body.vertices)
+        for k in body.shapes:
+            obj = cm.geometry.geometryObjects[k]
+            if not hasattr(obj.geometry, "vertices"):
+                continue
+            V = np.array(obj.geometry.vertices(), float)
+            V = V @ obj.placement.rotation.T + obj.placement.translation
+            assert np.max(V @ hull.equations[:, :3].T + hull.equations[:, 3]) < 1e-9, body.name
+
+
+def test_self_distances_equal_coal_on_every_close_pair(talos, cm):
+    rng = np.random.default_rng(3)
+    q0 = talos.postures["half_sitting"]
+    for _ in range(3):
+        q = q0.copy()
+        q[7:] += rng.normal(scale=0.25, size=len(q) - 7)
+        d = self_distances(cm, talos, q, screen=0.05)
+        close = [p for p, v in d.items() if v <= 0.05]
+        assert close
+        for p in close:
+            assert d[p] == pytest.approx(_coal_distance(cm, talos, q, p), abs=1e-9)
+        for p, v in d.items():  # farther pairs get a lower bound of the truth
+            if v > 0.05:
+                assert v <= _coal_distance(cm, talos, q, p) + 1e-9
+
+
+@pytest.fixture(scope="module")
+def kick_problem():
+    config = study_config("kick")
+    config["constraints"] = [c for c in config["constraints"] if c["type"] == "self_collision"]
+    return build_problem(config)
+
+
+def _gap_function(problem, pairs):
+    cm = collision_model(problem.robot)
+    pt = PointSymbols(problem.setup)
+    pp = ca.SX.sym("pp", PARAMS_PER_PAIR * len(pairs))
+    frames = {k: int(problem.robot.model.getFrameId(b.joint)) for k, b in enumerate(cm.bodies)}
+    return pt, ca.Function("gap", [pt.z, pp], [pair_gaps(pt, cm, pairs, frames, pp, 1000.0)])
+
+
+def _z(problem, pt, qj):
+    n = problem.robot.n_joints
+    return np.concatenate([qj, np.zeros(2 * n), np.zeros(pt.n_z - 3 * n - 1), [0.8]])
+
+
+def test_gap_rows_bound_coal_distance_near_their_linearization(kick_problem, cm):
+    """Rows linearized at q0 stay below coal's body-hull distance at nearby configurations (a
+    separating plane never overestimates), and equal it at q0 up to the soft minimum."""
+    robot, setup = kick_problem.robot, kick_problem.setup
+    rng = np.random.default_rng(7)
+    names = ["base_link|arm_left_5_link", "leg_left_3_link|leg_right_3_link",
+             "torso_2_link|arm_left_2_link", "leg_left_3_link|arm_left_7_link"]
+    pairs = [next(p for p in cm.pairs if cm.pair_name(p) == n) for n in names]
+    pt, gap = _gap_function(kick_problem, pairs)
+    q0 = kick_problem.initial_q[robot.q_index].copy()
+    arm = [robot.joint_names.index(f"arm_left_{i}_joint") for i in (1, 2, 4)]
+    q0[arm] += np.array([0.0, 0.25, -0.6])  # the left arm in towards the hip and thigh
+    full0 = support_configuration(robot, setup, q0)
+    w0 = body_witnesses(cm, robot, full0, pairs)
+    params = np.concatenate([pair_params(cm, w0[p], p) for p in pairs])
+    rows0 = np.array(gap(_z(kick_problem, pt, q0), params)).ravel()
+    for p, r in zip(pairs, rows0):
+        assert w0[p].distance - 0.003 <= r <= w0[p].distance + 1e-9
+    for _ in range(20):
+        q = q0 + rng.normal(scale=0.03, size=len(q0))
+        full = support_configuration(robot, setup, q)
+        truth = body_witnesses(cm, robot, full, pairs)
+        rows = np.array(gap(_z(kick_problem, pt, q), params)).ravel()
+        for p, r in zip(pairs, rows):
+            assert r <= truth[p].distance + 1e-9, cm.pair_name(p)
+
+
+def test_gap_row_derivatives_match_finite_differences(kick_problem, cm):
+    robot = kick_problem.robot
+    pairs = [next(p for p in cm.pairs if cm.pair_name(p) == "base_link|arm_left_5_link")]
+    pt, gap = _gap_function(kick_problem, pairs)
+    q0 = kick_problem.initial_q[robot.q_index]
+    full0 = support_configuration(robot, kick_problem.setup, q0)
+    params = pair_params(cm, body_witnesses(cm, robot, full0, pairs)[pairs[0]], pairs[0])
+    jac = ca.Function("j", [pt.z], [ca.jacobian(gap(pt.z, params), pt.z)])
+    z = _z(kick_problem, pt, q0)
+    J = np.array(jac(z))
+    h = 1e-6
+    for j in [robot.joint_names.index(n) for n in ("arm_left_1_joint", "arm_left_4_joint",
+                                                    "torso_2_joint", "leg_right_4_joint")]:
+        dz = np.zeros_like(z)
+        dz[j] = h
+        fd = (float(gap(z + dz, params)) - float(gap(z - dz, params))) / (2 * h)
+        assert J[0, j] == pytest.approx(fd, abs=1e-7)
+    # the support leg's joints move both bodies alike: no structural dependency on them
+    support = robot.joint_names.index("leg_right_4_joint")
+    assert J[0, support] == 0.0
+
+
+def test_linearization_screens_the_pairs_near_along_a_trajectory(kick_problem, cm):
+    robot, setup = kick_problem.robot, kick_problem.setup
+    q0 = kick_problem.initial_q[robot.q_index]
+    lin = Linearization(robot, lambda s: support_configuration(robot, setup, q0))
+    near = lin.min_distances(cm)
+    exact = self_distances(cm, robot, support_configuration(robot, setup, q0), screen=0.2)
+    for p in cm.pairs:
+        if exact[p] < 0.2:  # screened pairs are exact body-hull distances (<= shapes' truth)
+            assert near[p] <= exact[p] + 1e-9
