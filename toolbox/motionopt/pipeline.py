@@ -262,12 +262,42 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
             "postures": posture_summaries,
             **ver.energy,
         }
-        _downstream(problem, outcome, config, out_dir, summary, progress)
+        geometry = _geometry_summary(outcome.problem, outcome.solution, ver, progress)
+        summary["min_self_distance"] = geometry.get("min_self_distance")
+        summary["self_distance"] = geometry.get("self_distance")
+        summary["min_ground_clearance"] = geometry.get("min_ground_clearance")
+        summary["ground_clearance"] = geometry.get("ground_clearance")
+        summary["object"] = geometry.get("object")
+        _downstream(outcome.problem, outcome, config, out_dir, summary, progress)
         summary["total_seconds"] = round(time.perf_counter() - t0, 3)
         write_text_atomic(out_dir / "result.json", json.dumps(summary, indent=2, default=float))
         return summary
     finally:
         progress.close()
+
+
+def _geometry_summary(problem, sol, ver, progress) -> dict:
+    """What the motion's geometry really is (1 kHz, coal and Pinocchio: geometry.report): the
+    minimum self distance and ground clearance, and a carried object's grasp drift."""
+    from .geometry.report import RATE, motion_geometry
+
+    started = time.perf_counter()
+    out = motion_geometry(problem, sol)
+    if problem.object is not None:
+        out["object"] = {**problem.object, "drift": ver.object_drift,
+                         "drift_rotation": ver.object_drift_rotation}
+    parts = []
+    if "min_self_distance" in out:
+        d = out["self_distance"]
+        parts.append(f"min self distance {out['min_self_distance'] * 1000:.1f} mm ({d['pair']}, t={d['time']:.3f} s)")
+    if "min_ground_clearance" in out:
+        c = out["ground_clearance"]
+        parts.append(f"min ground clearance {out['min_ground_clearance'] * 1000:.2f} mm ({c['contact']} "
+                     f"{c['corner']}, t={c['time']:.3f} s)")
+    if parts and progress is not None:
+        print(f"geometry at {RATE:g} Hz: " + "; ".join(parts)
+              + f" [{time.perf_counter() - started:.1f} s]", file=progress, flush=True)
+    return out
 
 
 def _warm_x(problem, prev):
@@ -303,7 +333,8 @@ def _downstream(problem, outcome, config, out_dir: Path, summary: dict, progress
         if post_cfg.get("retime_factor"):
             options["retime_factors"] = [float(post_cfg["retime_factor"])]
         unloaded = None  # the robot without the study's extra masses, for the transition into the start
-        if (config.get("motion") or {}).get("extra_masses"):
+        motion = config.get("motion") or {}
+        if motion.get("extra_masses") or motion.get("object"):
             from .model import load_robot
 
             unloaded = load_robot(config["robot"])

@@ -102,12 +102,13 @@ def body_distances(cm, robot, q_full, pairs=None) -> dict:
     """Body pair -> signed distance of the two body hulls, screened by bounding spheres
     (pairs farther than 0.2 m apart get the spheres' lower bound)."""
     oMi = joint_placements(robot, q_full)
+    _, _, gap = _sphere_gaps(cm, oMi)
+    gaps = dict(zip(cm.pairs, gap))
     out = {}
     for a, b in (cm.pairs if pairs is None else pairs):
-        A, B = cm.bodies[a], cm.bodies[b]
-        Ma, Mb = oMi[A.joint_id], oMi[B.joint_id]
-        gap = np.linalg.norm(Ma.act(A.center) - Mb.act(B.center)) - A.radius - B.radius
-        out[(a, b)] = gap if gap > 0.2 else _distance(cm.body_hulls[a], Ma, cm.body_hulls[b], Mb)[0]
+        g = float(gaps[(a, b)])
+        out[(a, b)] = g if g > 0.2 else _distance(cm.body_hulls[a], oMi[cm.bodies[a].joint_id],
+                                                  cm.body_hulls[b], oMi[cm.bodies[b].joint_id])[0]
     return out
 
 
@@ -138,13 +139,13 @@ def self_distances(cm, robot, q_full, screen: float = 0.05) -> dict:
     (the bounding spheres' or the body hulls' distance, which contain the shapes)."""
     oMi = joint_placements(robot, q_full)
     geom, hulls = cm.geometry, cm.hull_shapes
+    a_idx, b_idx, gap = _sphere_gaps(cm, oMi)
     out = {}
-    for pair in cm.pairs:
-        a, b = pair
-        A, B = cm.bodies[a], cm.bodies[b]
-        Ma, Mb = oMi[A.joint_id], oMi[B.joint_id]
-        d = np.linalg.norm(Ma.act(A.center) - Mb.act(B.center)) - A.radius - B.radius
+    for k, pair in enumerate(cm.pairs):
+        d = float(gap[k])
         if d <= screen:
+            a, b = pair
+            Ma, Mb = oMi[cm.bodies[a].joint_id], oMi[cm.bodies[b].joint_id]
             d = _distance(cm.body_hulls[a], Ma, cm.body_hulls[b], Mb)[0]
             if d <= screen:  # the body hull is close: the shapes' own hulls decide
                 d = min(_distance(hulls[i], oMi[_shape_joint(geom, i)],
@@ -152,6 +153,15 @@ def self_distances(cm, robot, q_full, screen: float = 0.05) -> dict:
                         for i, j in cm.shape_pairs[pair])
         out[pair] = float(d)
     return out
+
+
+def _sphere_gaps(cm, oMi):
+    """Bounding-sphere gaps of every candidate pair at once (lower bounds of their distances)."""
+    centres = np.array([oMi[b.joint_id].act(b.center) for b in cm.bodies])
+    radii = np.array([b.radius for b in cm.bodies])
+    a = np.array([p[0] for p in cm.pairs], int)
+    b = np.array([p[1] for p in cm.pairs], int)
+    return a, b, np.linalg.norm(centres[a] - centres[b], axis=1) - radii[a] - radii[b]
 
 
 def trajectory_self_distance(cm, robot, configurations: np.ndarray, times: np.ndarray,

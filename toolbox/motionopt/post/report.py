@@ -87,6 +87,7 @@ class PostOptions:
     jerk_velocity_fraction: float = 1.0
     jerk_accel_time: float | None = None
     jerk_time: float = 0.05
+    geometry: bool = True
 
     @classmethod
     def coerce(cls, options) -> "PostOptions":
@@ -359,6 +360,14 @@ def post_process(reference, robot, options=None, *, robot_without_payload=None) 
 
     report["transitions"] = _transitions(reference, robot, opt, support, others, friction, c_r, dt,
                                          jerk_limits, advisory, verdict, robot_without_payload, payload)
+
+    if opt.geometry:
+        from .geometry import geometry_check
+
+        report["geometry"] = geometry_check(reference, robot, support, others)
+        verdict["geometry"] = report["geometry"]["ok"]
+    else:
+        report["geometry"] = {"status": "skipped"}
 
     report["verdict"] = verdict
     report["ok"] = bool(all(verdict.values()))
@@ -676,9 +685,25 @@ def collect_failures(report: dict) -> list:
                          + _share_failures(verdict, f"{where}.physics", tr.get("physics", {})))
         elif verdict == "sequence_jerk":
             found = _kinematic_failures(verdict, "transitions.sequence_jerk", transitions["sequence_jerk"])
+        elif verdict == "geometry":
+            found = _geometry_failures(report["geometry"])
         if not found:
             found = [_entry(verdict, verdict, "verdict", note="false, no failing entry identified")]
         out.extend(found)
+    return out
+
+
+def _geometry_failures(geo: dict) -> list:
+    out = []
+    d = geo.get("self_distance")
+    if d and d["min_self_distance"] < 0:
+        out.append(_entry("geometry", "geometry.self_distance", "self_distance", time=d["time"],
+                          note=f"{d['pair']} penetrate by {-d['min_self_distance'] * 1000:.1f} mm"))
+    c = geo.get("ground_clearance")
+    if c and c["min_ground_clearance"] < -c.get("tolerance", 0.0):
+        out.append(_entry("geometry", "geometry.ground_clearance", "ground_clearance", contact=c["contact"],
+                          time=c["time"], note=f"the {c['corner']} corner of {c['contact']} is "
+                          f"{-c['min_ground_clearance'] * 1000:.1f} mm below the ground"))
     return out
 
 

@@ -33,13 +33,13 @@ from .resample import path_of, sample_period, uniform_grid, warp
 
 def _interp_wrench(reference, name, s):
     t = reference.t - reference.t[0]
-    w = reference.wrenches[name]
+    w = reference.grasp[name] if name in reference.grasp else reference.wrenches[name]
     return np.stack([np.interp(s, t, w[:, i]) for i in range(6)], axis=1)
 
 
 def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), others_ref=None,
                           base_ref=None, friction=True, c_r=100.0, moment_length=DEFAULT_MOMENT_LENGTH,
-                          meta=None, distribution="least_squares", info=None):
+                          meta=None, distribution="least_squares", info=None, grasp=None):
     """Full Reference of joint states with the extra contacts' wrenches shared among the contacts.
 
     others_ref: contact -> (M, 6) wrenches to start from (reference distribution); base_ref: (M, 6)
@@ -48,7 +48,8 @@ def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), o
     shared by least squares. distribution "feasible": that least-squares share is the preferred one
     of `WrenchSplit.feasible_share`, kept where it is inside every contact's limits, else replaced
     by the closest share that is (the preferred one at samples where none exists); `info` (a dict)
-    then receives "infeasible_samples" and "infeasible_times" (the first 20).
+    then receives "infeasible_samples" and "infeasible_times" (the first 20). grasp: a carried
+    object's grasp wrenches (name -> (M, 6)), applied as given (internal: they change no base row).
     """
     if distribution not in ("least_squares", "feasible"):
         raise ValueError(f"unknown wrench distribution {distribution!r}")
@@ -74,6 +75,7 @@ def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), o
         if others_ref is None:
             raise UserError("a fixed-base motion with extra contacts needs their wrenches")
         other_wrenches = {c: np.asarray(others_ref[c]) for c in others}
+    other_wrenches.update({g: np.asarray(w, float) for g, w in (grasp or {}).items()})
     return numeric.reference_from_joint_motion(
         robot, t, q, v, a, support=support if robot.floating_base else None,
         support_placement=placement, other_wrenches=other_wrenches or None,
@@ -110,7 +112,8 @@ def retime_profile(reference, robot, t_rel, s, sd, sdd, *, support=None, others=
                                  support=support, placement=placement, others=others,
                                  others_ref=others_ref, base_ref=base_ref, friction=friction, c_r=c_r,
                                  moment_length=moment_length, meta=full_meta,
-                                 distribution=distribution, info=info)
+                                 distribution=distribution, info=info,
+                                 grasp={g: _interp_wrench(reference, g, s) for g in reference.grasp})
 
 
 def retime(reference, robot, factor: float | None = None, duration: float | None = None, *,

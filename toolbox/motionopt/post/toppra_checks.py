@@ -277,16 +277,18 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
             cons = tc.JointTorqueConstraint(memo, tlim, fs,
                                             discretization_scheme=tc.DiscretizationType.Interpolation)
             how = "caller's inv_dyn"
-        elif others and robot.floating_base:
+        elif (others or reference.grasp) and robot.floating_base:
             split = WrenchSplit(robot, support, others, moment_length)
             base_ref = [split.base_rows(*full_state(robot, support, placement, reference.q[k],
                                                     reference.qd[k], reference.qdd[k])) for k in idx]
             others_ref = [{c: reference.wrenches[c][k] for c in others} for k in idx]
+            # a carried object's grasp wrenches (internal: no base-row change) as in the reference
+            grasp_ref = [{g: w[k] for g, w in reference.grasp.items()} for k in idx]
 
             def inv_dyn_at(i, q, qd, qdd):
                 qf, vf, af = full_state(robot, support, placement, q, qd, qdd)
-                w = split.others_for(qf, vf, af, base_ref[i], others_ref[i])
-                return numeric.support_wrench(robot, qf, vf, af, support, w)[1]
+                w = split.others_for(qf, vf, af, base_ref[i], others_ref[i]) if others else {}
+                return numeric.support_wrench(robot, qf, vf, af, support, {**w, **grasp_ref[i]})[1]
 
             memo = _Memo(inv_dyn_at)
             cons = _grid_torque_constraint(memo, tlim, fs, gridpoints)
