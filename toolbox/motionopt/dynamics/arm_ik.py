@@ -27,7 +27,7 @@ from .tree import REVOLUTE, KinematicTree
 
 _AXES = (2, 0, 2, 1, 2, 0, 1)  # z, x, z shoulder; y elbow; z, x, y wrist
 _TOL = 1e-9
-NEWTON_STEPS = 6
+NEWTON_STEPS = 5
 ELBOW_MARGIN = 0.05  # rad: the elbow stays this bent (the wrist-distance equation is flat straight)
 
 
@@ -51,6 +51,7 @@ class ArmChain:
     b: tuple
     hand: tuple
     branch: float = -1.0
+    side: float = -1.0   # the elbow bends below (-1) or above (+1) its straight angle
 
     @property
     def straight(self) -> float:
@@ -103,6 +104,28 @@ def arm_chain(tree: KinematicTree, frame_id: int) -> ArmChain:
                     hand=tree.frames[frame_id].placement)
 
 
+def placement_below(tree: KinematicTree, ancestor: int, frame_id: int, qj):
+    """(R, p) of frame `frame_id` in the frame of joint `ancestor` (one of its ancestors), from
+    the joints between them only: the second hand's target in its arm's parent frame depends on
+    the first arm's joints, not on the base or the legs (smaller derivatives)."""
+    from . import spatial as sp
+    from .joints import JointMotion, local_placement
+    from .rnea import _dof, _kind, _pack_se3
+
+    kind = _kind(qj)
+    qj = _dof(tree, qj)
+    path = tree.support_path(frame_id)
+    if ancestor not in path:
+        raise ValueError(f"joint {ancestor} is not an ancestor of frame {frame_id}")
+    M = (np.eye(3).tolist(), [0.0, 0.0, 0.0])
+    for jid in path[path.index(ancestor) + 1:]:
+        joint = tree.joints[jid]
+        M = sp.l_compose(M, local_placement(joint, JointMotion(joint, qj[joint.dof])))
+    frame = tree.frames[frame_id]
+    M = sp.l_compose(M, ([list(r) for r in frame.placement[0]], list(frame.placement[1])))
+    return _pack_se3(kind, M)
+
+
 def _wrist_vector(chain: ArmChain, q4):
     """v(q4) = a + Ry(q4) b: the wrist from the shoulder point in the upper-arm frame (x, z)."""
     ax, _, az = chain.a
@@ -133,10 +156,14 @@ def arm_angles(chain: ArmChain, parent_R, parent_p, target_R, target_p, q3, q4_g
         y = chain.branch * ca.sqrt(ca.fmax(rho2 - e1 ** 2, 1e-12))
         return (y - d2y) ** 2 + (D[2] - d2z) ** 2 - (vx * s3) ** 2 - vz ** 2
 
-    q4 = q4_guess
+    def on_side(q4):  # the elbow never crosses straight: past it lies the other solution
+        edge = chain.straight + chain.side * 1e-3
+        return ca.fmin(q4, edge) if chain.side < 0 else ca.fmax(q4, edge)
+
+    q4 = on_side(q4_guess)
     for _ in range(NEWTON_STEPS):
         r_k = residual(q4)
-        q4 = q4 - r_k / _d_residual(chain, D, c3, s3, rho2, q4)
+        q4 = on_side(q4 - r_k / _d_residual(chain, D, c3, s3, rho2, q4))
     vx, vz = _wrist_vector(chain, q4)
     e1 = d2x + vx * c3
     y = chain.branch * ca.sqrt(ca.fmax(rho2 - e1 ** 2, 1e-12))

@@ -356,9 +356,10 @@ def _with_branch(robot, chain, grasp, q_init):
     pin.framesForwardKinematics(robot.model, data, q_init)
     oMp, goal = data.oMi[chain.parent], data.oMf[grasp.object_frame_id]
     q = q_init[robot.q_index[list(chain.dofs)]]
+    side = -1.0 if q[3] < chain.straight else 1.0
     best = None
     for branch in (-1.0, 1.0):
-        c = dataclasses.replace(chain, branch=branch)
+        c = dataclasses.replace(chain, branch=branch, side=side)
         ang = np.array(arm_angles(c, ca.DM(oMp.rotation), ca.DM(oMp.translation), ca.DM(goal.rotation),
                                   ca.DM(goal.translation), float(q[2]), float(q[3]))).ravel()
         err = float(np.max(np.abs(ang - q))) if np.all(np.isfinite(ang)) else np.inf

@@ -71,7 +71,7 @@ class PointSymbols:
         """Joints with each closing leg from its closed-form IK (base from the support foot) and
         its s-derivatives by the chain rule: q_c = ik(q), q_c,s = J q_s, q_c,ss = J q_ss + J_s q_s."""
         from ..dynamics import spatial as sp
-        from ..dynamics.arm_ik import arm_angles
+        from ..dynamics.arm_ik import arm_angles, placement_below
         from ..dynamics.leg_ik import leg_angles, parent_placement
 
         setup, tree = self.setup, self.tree
@@ -96,12 +96,11 @@ class PointSymbols:
             Rp, pp = parent_placement(tree, chain, base, q)
             put(chain.dofs, leg_angles(chain, Rp, pp, ca.DM(target.rotation), ca.DM(target.translation)))
         for name, chain, guess in setup.closed_arms:
-            # the second hand's target: where it holds the object, on the first hand (neither
-            # depends on a closing leg's joints nor on this arm's)
+            # the second hand's target: where it holds the object on the first hand, in the
+            # arm's parent frame (it depends on the first arm's joints only)
             gid = self.robot.grasps[name].object_frame_id
-            Rt, pt = dyn.frame_placement_from_base(tree, base, q, gid)
-            Rp, pp = parent_placement(tree, chain, base, q)
-            ang = arm_angles(chain, Rp, pp, Rt, pt, q[chain.free], q[guess])
+            Rt, pt = placement_below(tree, chain.parent, gid, q)
+            ang = arm_angles(chain, ca.DM.eye(3), ca.DM.zeros(3), Rt, pt, q[chain.free], q[guess])
             put(chain.driven, ca.vertcat(*[ang[k] for k in range(7) if k != 2]))
         return tuple(ca.vertcat(*e) for e in entries)
 
