@@ -90,6 +90,7 @@ class Terms:
     time_costs: list = field(default_factory=list)
     blocks: list = field(default_factory=list)
     coefficient_bounds: list = field(default_factory=list)
+    notes: list = field(default_factory=list)  # what a builder left out and why (summary.json)
 
 
 CRITERIA: dict[str, Callable] = {}
@@ -416,6 +417,12 @@ def _self_collision(spec, ctx, path, terms):
     """Distance between the robot's own bodies (collision hulls) >= margin: geometry/constraint.py."""
     from ..geometry.constraint import collision_block
 
+    from ..geometry import collision_model
+
+    if collision_model(ctx.robot) is None:
+        terms.notes.append(f"{_name(spec)}: robot '{ctx.robot.name}' has no collision shapes in its "
+                           "URDF: self-collision is not constrained")
+        return
     block = collision_block(spec, ctx, path, linearization=ctx.linearization,
                             forced=ctx.forced_pairs)
     if block is not None:
