@@ -33,6 +33,9 @@ Variants (names for --variants):
                refinement rounds until the dense check passes); *stages* lists every solve's
                iterations; function and IPOPT columns are the last solve's
   pipeline-mu6 the same with refinement rounds started at mu 1e-6 (solve.NEW_ROWS_MU_INIT 1e-4)
+  pipeline-nocollision, pipeline-nogeometry, exact-nogeometry
+               pipeline / exact without the self_collision family, or without all three
+               geometry families of issue 11 (self_collision, ground_clearance, rest_contacts)
   negcurv, objscale, noscale, mu0.01, pivot-amd, pivot-qamd, mumps-noscale
                IPOPT settings on the direct solve: neg_curv_test_tol 1e-4, obj_scaling_factor
                0.1, nlp_scaling_method none, mu_init 0.01, mumps_pivot_order 0 / 6, MUMPS scaling
@@ -88,6 +91,13 @@ VARIANTS = {
     # the study as `motionopt run` optimizes it: continuation, then refinement rounds
     "pipeline": {"hessian": "exact", "compile": True, "pipeline": True},
     "pipeline-mu6": {"hessian": "exact", "compile": True, "pipeline": True, "new_rows_mu": 1e-6},
+    # the geometry families of issue 11 (on by default) switched off: the cost of executability
+    "pipeline-nocollision": {"hessian": "exact", "compile": True, "pipeline": True,
+                             "disable": ("self_collision",)},
+    "pipeline-nogeometry": {"hessian": "exact", "compile": True, "pipeline": True,
+                            "disable": ("self_collision", "ground_clearance", "rest_contacts")},
+    "exact-nogeometry": {"hessian": "exact", "compile": True,
+                         "disable": ("self_collision", "ground_clearance", "rest_contacts")},
     # IPOPT settings tried on the direct solve (docs/performance.md)
     "negcurv": {"hessian": "exact", "compile": True, "direct": True,
                 "ipopt": {"neg_curv_test_tol": 1e-4}},
@@ -129,6 +139,9 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     spec = variant_spec(variant)
     config = study_config(study)
     config["motion"].update(spec.get("motion", {}))
+    for c in config["constraints"]:
+        if c["type"] in spec.get("disable", ()):
+            c["enabled"] = False
     if "continuation" in spec:
         config["friction"]["continuation"] = spec["continuation"]
     config, _ = resolve_postures(config)  # postures the study solves (lift)

@@ -143,14 +143,12 @@ def _circumscribed_polygon(radius: float, n: int) -> np.ndarray:
 
 
 def hull_vertices(points: np.ndarray) -> np.ndarray:
-    """The vertices of the convex hull of `points` (k, 3)."""
-    from scipy.spatial import ConvexHull
-
+    """The vertices of the convex hull of `points` (k, 3) (coal's qhull: no scipy import)."""
     points = np.asarray(points, float)
     if len(points) < 5:
         return points
     try:
-        return points[ConvexHull(points).vertices]
+        return np.array(coal_convex(points).points(), float)
     except Exception:  # degenerate (flat) point sets: keep them all
         return points
 
