@@ -72,3 +72,28 @@ def rest_to_rest_cubic(D, T, n):
     v = D * 6 * (tau - tau ** 2) / T
     a = D * (6 - 12 * tau) / T ** 2
     return t, q[:, None], v[:, None], a[:, None]
+
+
+def perturbed_guess(problem, seed: int, T: float = 0.7):
+    """(x, p): the default guess plus seeded noise (0.05), final time T, c_r 100 with friction:
+    a generic point to compare derivatives at."""
+    from motionopt.solve import default_guess
+
+    rng = np.random.default_rng(seed)
+    x = default_guess(problem) + 0.05 * rng.normal(size=problem.layout.n_x)
+    x[problem.layout.time_index] = T
+    return x, [100.0, 1.0]
+
+
+def bent_lift_problem():
+    """The lift's problem (its rigid box held by both hands) from half-sitting with both elbows
+    bent to -1.3 rad, joint limits only: the grasp closure without a posture solve (at
+    half-sitting the hanging arms are 1 cm short of straight, so most hand displacements are
+    out of reach)."""
+    from motionopt.problem.build import build_problem
+
+    config = study_config("lift")
+    config["constraints"] = [{"type": "joint_limits", "name": "joint_limits"}]
+    bent = {"from": "half_sitting", "joints": {"arm_left_4_joint": -1.3, "arm_right_4_joint": -1.3}}
+    config["motion"].update(initial_posture=bent, final_posture="initial")
+    return build_problem(config)

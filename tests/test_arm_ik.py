@@ -46,7 +46,7 @@ def test_angles_reproduce_seeded_postures(talos):
 
 def test_chains_of_other_shapes_are_refused(talos):
     tree = tree_of(talos)
-    with pytest.raises(ValueError, match="hangs below 6 joints; a closed-form arm needs 7"):
+    with pytest.raises(ValueError, match="hangs below 6 joints of the base; a closed-form arm needs 7"):
         arm_chain(tree, talos.model.getFrameId("left_sole_link"))  # a leg: six joints
     leg_chain(tree, talos.model.getFrameId("left_sole_link"))      # (which is a leg)
     # seven joints whose axes are not z, x, z, y, z, x, y: the head hangs below the torso (2 + 2)
@@ -56,17 +56,9 @@ def test_chains_of_other_shapes_are_refused(talos):
 
 @pytest.fixture(scope="module")
 def lift():
-    from motionopt.problem.build import build_problem
-    from optim_cases import study_config
+    from optim_cases import bent_lift_problem
 
-    config = study_config("lift")
-    config["constraints"] = [{"type": "joint_limits", "name": "joint_limits"}]
-    # the grasp posture as the lift resolves it would need a posture solve: half-sitting with
-    # the elbows bent holds the object just as well for the closure itself (at half-sitting the
-    # hanging arms are 1 cm short of straight: most hand displacements are out of reach)
-    bent = {"from": "half_sitting", "joints": {"arm_left_4_joint": -1.3, "arm_right_4_joint": -1.3}}
-    config["motion"].update(initial_posture=bent, final_posture="initial")
-    return build_problem(config)
+    return bent_lift_problem()
 
 
 def test_symbolic_closure_equals_the_pinocchio_twin(lift):

@@ -83,14 +83,9 @@ def test_rest_contacts_limit_internal_forces_and_the_rest_cop():
 
 @pytest.fixture(scope="module")
 def lift_problem():
-    from motionopt.problem.build import build_problem
-    from optim_cases import study_config
+    from optim_cases import bent_lift_problem
 
-    config = study_config("lift")
-    config["constraints"] = [{"type": "joint_limits", "name": "joint_limits"}]
-    bent = {"from": "half_sitting", "joints": {"arm_left_4_joint": -1.3, "arm_right_4_joint": -1.3}}
-    config["motion"].update(initial_posture=bent, final_posture="initial")
-    return build_problem(config)
+    return bent_lift_problem()
 
 
 def test_carried_object_weight_reaches_the_ground_and_the_grasp_is_internal(lift_problem):

@@ -7,9 +7,8 @@ import pytest
 
 from motionopt.problem.build import build_problem
 from motionopt.problem.nlp import Transcription
-from motionopt.solve import default_guess
 
-from optim_cases import hessians, study_config
+from optim_cases import hessians, perturbed_guess, study_config
 
 
 @pytest.fixture(scope="module")
@@ -20,13 +19,6 @@ def problem():
 @pytest.fixture(scope="module")
 def cache():
     return {}  # shared by the module's transcriptions, as the pipeline shares it across rounds
-
-
-def _point(problem, seed):
-    rng = np.random.default_rng(seed)
-    x = default_guess(problem) + 0.05 * rng.normal(size=problem.layout.n_x)
-    x[problem.layout.time_index] = 0.7
-    return x, [100.0, 1.0]
 
 
 def test_local_coefficients_reproduce_the_point_map(problem, cache):
@@ -46,7 +38,7 @@ def test_local_coefficients_reproduce_the_point_map(problem, cache):
 def test_gradient_and_jacobian_equal_casadi_ad(problem, cache):
     tr = Transcription(problem, np.linspace(0, 1, 13), cache=cache)
     ref = ca.Function("ref", [tr.x, tr.p], [tr.f, ca.gradient(tr.f, tr.x), tr.g, ca.jacobian(tr.g, tr.x)])
-    x, p = _point(problem, 0)
+    x, p = perturbed_guess(problem, 0)
     f0, grad0, g0, J0 = (np.array(v) for v in ref(x, p))
     f1, grad1 = (np.array(v) for v in tr.grad_f_function()(x, p))
     g1, J1 = (np.array(v) for v in tr.jac_g_function()(x, p))
@@ -64,7 +56,7 @@ def test_exact_hessian_equals_casadi_ad(problem, cache, refined):
     if refined:
         s_con = np.union1d(s_con, [0.037, 0.5123, 0.9])
     tr = Transcription(problem, s_con, hessian="exact", cache=cache)
-    x, p = _point(problem, 1)
+    x, p = perturbed_guess(problem, 1)
     lg = np.random.default_rng(2).normal(size=tr.g.numel())
     H1, H0 = hessians(tr, x, p, 0.7, lg)
     assert np.max(np.abs(H1 - H0)) <= 1e-11 * np.max(np.abs(H0))
@@ -77,7 +69,7 @@ def test_gauss_newton_modes_differ_only_by_the_curvature(problem, cache):
     s_con = np.linspace(0, 1, 13)
     H = {m: Transcription(problem, s_con, hessian=m, cache=cache).hessian_function()
          for m in ("exact", "gauss-newton", "exact-constraints")}
-    x, p = _point(problem, 3)
+    x, p = perturbed_guess(problem, 3)
     n_g = H["exact"].size1_in(3)
     lg = np.random.default_rng(4).normal(size=n_g)
     ev = {m: np.array(ca.densify(h(x, p, 0.0, lg))) for m, h in H.items()}

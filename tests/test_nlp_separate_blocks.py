@@ -12,9 +12,7 @@ import pytest
 from motionopt.problem.build import build_problem
 from motionopt.problem.nlp import Transcription
 from motionopt.problem.terms import Block
-from motionopt.solve import default_guess
-
-from optim_cases import hessians, study_config
+from optim_cases import hessians, perturbed_guess, study_config
 
 
 def _hand_rows(pt, pp):
@@ -40,19 +38,12 @@ def problem():
     return dataclasses.replace(base, terms=terms)
 
 
-def _point(problem, seed):
-    rng = np.random.default_rng(seed)
-    x = default_guess(problem) + 0.05 * rng.normal(size=problem.layout.n_x)
-    x[problem.layout.time_index] = 0.7
-    return x, [100.0, 1.0]
-
-
 @pytest.mark.parametrize("refined", [False, True])
 def test_derivatives_equal_casadi_ad(problem, refined):
     extra = {"hand_sep": [0.041, 0.333, 0.777]} if refined else None
     tr = Transcription(problem, np.linspace(0, 1, 13), hessian="exact", cache={}, extra_points=extra)
     ref = ca.Function("ref", [tr.x, tr.p], [tr.f, ca.gradient(tr.f, tr.x), tr.g, ca.jacobian(tr.g, tr.x)])
-    x, p = _point(problem, 0)
+    x, p = perturbed_guess(problem, 0)
     f0, grad0, g0, J0 = (np.array(v) for v in ref(x, p))
     f1, grad1 = (np.array(v) for v in tr.grad_f_function()(x, p))
     g1, J1 = (np.array(v) for v in tr.jac_g_function()(x, p))
@@ -69,7 +60,7 @@ def test_separate_rows_equal_the_inline_rows_point_by_point(problem):
     """The separate block and its inline twin give the same values at every constraint point,
     each with the constants of its own s (what the dense check will evaluate numerically)."""
     tr = Transcription(problem, np.linspace(0, 1, 13), cache={})
-    x, p = _point(problem, 1)
+    x, p = perturbed_guess(problem, 1)
     g = np.array(ca.Function("g", [tr.x, tr.p], [tr.g])(x, p)).ravel()
     keys = tr.row_keys()
     by_key = dict(zip(keys, g))

@@ -23,10 +23,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .tree import REVOLUTE, KinematicTree
+from .leg_ik import _TOL, _is_identity, _is_zero, revolute_chain
+from .tree import KinematicTree
 
-_AXES = (2, 0, 2, 1, 2, 0, 1)  # z, x, z shoulder; y elbow; z, x, y wrist
-_TOL = 1e-9
 NEWTON_STEPS = 5
 ELBOW_MARGIN = 0.05  # rad: the elbow stays this bent (the wrist-distance equation is flat straight)
 
@@ -73,23 +72,13 @@ class ArmChain:
 
 def arm_chain(tree: KinematicTree, frame_id: int) -> ArmChain:
     """The arm closing frame `frame_id`, or ValueError saying why its geometry does not fit."""
-    path = tree.support_path(frame_id)
     name = tree.frames[frame_id].name
-    below = [j for j in path if tree.joints[j].dof >= 0]
-    if len(below) < 7:
-        raise ValueError(f"frame '{name}' hangs below {len(below)} joints; a closed-form arm needs 7 "
-                         "(shoulder z, x, z; elbow y; wrist z, x, y)")
-    ids = path[-7:]
-    joints = [tree.joints[j] for j in ids]
-    for k, (j, axis) in enumerate(zip(joints, _AXES)):
-        if j.kind != REVOLUTE or j.axis_index != axis or j.axis[axis] != 1.0:
-            raise ValueError(f"joint '{j.name}' of the arm of '{name}' must turn about +{'zxzyzxy'[k]} "
-                             "(shoulder z, x, z; elbow y; wrist z, x, y)")
+    ids, joints = revolute_chain(tree, frame_id, "zxzyzxy", "arm", "shoulder z, x, z; elbow y; wrist z, x, y")
     for j in joints:
-        if not np.allclose(np.asarray(j.placement[0], float), np.eye(3), atol=_TOL):
+        if not _is_identity(j.placement[0]):
             raise ValueError(f"joint '{j.name}' of the arm of '{name}' is rotated in its parent")
     for k in (2, 5, 6):
-        if not np.allclose(np.asarray(joints[k].placement[1], float), 0.0, atol=_TOL):
+        if not _is_zero(joints[k].placement[1]):
             raise ValueError(f"joint '{joints[k].name}' of the arm of '{name}' is offset from the "
                              "previous one: the shoulder's last two and the wrist's axes must meet")
     for k in (3, 4):

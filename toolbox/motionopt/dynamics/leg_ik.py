@@ -26,7 +26,6 @@ import numpy as np
 from . import spatial as sp
 from .tree import REVOLUTE, KinematicTree
 
-_AXES = (2, 0, 1, 1, 1, 0)  # z, x, y hip; y knee; y, x ankle
 _TOL = 1e-9
 
 
@@ -56,21 +55,30 @@ def _is_zero(p) -> bool:
     return bool(np.allclose(np.asarray(p, float), 0.0, atol=_TOL))
 
 
-def leg_chain(tree: KinematicTree, frame_id: int) -> LegChain:
-    """The leg closing frame `frame_id`, or ValueError saying why its geometry has no closed form."""
+def revolute_chain(tree: KinematicTree, frame_id: int, axes: str, what: str, shape: str):
+    """(joint ids, joints) of the last len(axes) joints above frame `frame_id`, each revolute
+    about +axes[k] ('x', 'y' or 'z'), or ValueError naming the first that is not (`what`: "leg",
+    "arm"; `shape`: the expected axes in words, for the message)."""
     path = tree.support_path(frame_id)
     name = tree.frames[frame_id].name
     below = [j for j in path if tree.joints[j].dof >= 0]
-    if len(below) < 6:
+    if len(below) < len(axes):
         raise ValueError(f"frame '{name}' hangs below {len(below)} joints of the base; a closed-form "
-                         "leg needs 6 (hip z, x, y; knee y; ankle y, x)")
-    ids = path[-6:]
+                         f"{what} needs {len(axes)} ({shape})")
+    ids = path[-len(axes):]
     joints = [tree.joints[j] for j in ids]
-    for k, (j, axis) in enumerate(zip(joints, _AXES)):
+    for j, want in zip(joints, axes):
+        axis = "xyz".index(want)
         if j.kind != REVOLUTE or j.axis_index != axis or j.axis[axis] != 1.0:
-            want = "zxyyyx"[k]
-            raise ValueError(f"joint '{j.name}' of the leg of '{name}' must turn about +{want} "
-                             "(hip z, x, y; knee y; ankle y, x)")
+            raise ValueError(f"joint '{j.name}' of the {what} of '{name}' must turn about +{want} "
+                             f"({shape})")
+    return ids, joints
+
+
+def leg_chain(tree: KinematicTree, frame_id: int) -> LegChain:
+    """The leg closing frame `frame_id`, or ValueError saying why its geometry has no closed form."""
+    name = tree.frames[frame_id].name
+    ids, joints = revolute_chain(tree, frame_id, "zxyyyx", "leg", "hip z, x, y; knee y; ankle y, x")
     for j in joints[1:]:
         if not _is_identity(j.placement[0]):
             raise ValueError(f"joint '{j.name}' of the leg of '{name}' is rotated in its parent")
