@@ -176,3 +176,34 @@ def test_linearization_screens_the_pairs_near_along_a_trajectory(kick_problem, c
     for p in cm.pairs:
         if exact[p] < 0.2:  # screened pairs are exact body-hull distances (<= shapes' truth)
             assert near[p] <= exact[p] + 1e-9
+
+
+def test_dense_check_finds_a_planted_collision_at_its_instant(cm):
+    """A hand-made Talos motion turns the left shoulder into the chest around one interior dense
+    instant: the dense check reports the self_collision violation there, with the value coal gives
+    (computed here independently, over every candidate pair), and names the pair."""
+    from motionopt.verify import verify
+
+    from dense_cases import bumped_coefficients, dense_grid, hand_made_solution
+
+    config = study_config("kick")
+    config["constraints"] = [c for c in config["constraints"] if c["type"] == "self_collision"]
+    config["discretization"]["constraint_points"] = 5
+    problem = build_problem(config)
+    robot = problem.robot
+    arm = {"arm_left_1_joint": 0.4, "arm_left_2_joint": -0.15}  # the shoulder into the chest
+    sol = hand_made_solution(problem, bumped_coefficients(problem, arm), 0.8)
+    s = dense_grid(problem, 4)
+    worst = []  # (distance, pair) per dense instant
+    for si in s:
+        q, _, _ = sol.joints(np.array([si * sol.T]))
+        full = support_configuration(robot, problem.setup, q[0])
+        worst.append(min((_coal_distance(cm, robot, full, p), cm.pair_name(p)) for p in cm.pairs))
+    k = int(np.argmin([d for d, _ in worst]))
+    d_k, pair_k = worst[k]
+    assert 0 < k < len(s) - 1 and d_k < 0.005 < worst[0][0]  # planted: interior, below the margin
+    ver = verify(problem, sol, dense_factor=4, tol=0.0)
+    assert ver.min_self_distance["distance"] == pytest.approx(d_k, abs=1e-9)
+    assert ver.min_self_distance["pair"] == pair_k and ver.min_self_distance["s"] == pytest.approx(s[k])
+    assert ver.terms["self_collision"] == pytest.approx((0.005 - d_k) / 0.01, rel=1e-9)
+    assert ver.terms_at["self_collision"] == pytest.approx(s[k], abs=1e-12)

@@ -148,7 +148,8 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
         if b.family == "self_collision":  # the truth: coal distances of every candidate pair
             from .geometry.constraint import dense_check
 
-            held = np.union1d(sol.s_con, (extra_points or {}).get(b.name, []))
+            grid = sol.s_con if sol.s_con is not None else np.linspace(0.0, 1.0, n_con)
+            held = np.union1d(grid, (extra_points or {}).get(b.name, []))
             check = dense_check(problem, b, [pt.q_full for pt in points], s_dense, tol, held)
             _record(out, b.family, check.violations, tol, b.name, points=check.refine)
             out.too_close_pairs = sorted(set(out.too_close_pairs) | check.too_close)
