@@ -160,7 +160,9 @@ def collision_block(spec: dict, ctx, path, linearization: Linearization | None =
                   lb=np.full(len(active), margin), ub=np.full(len(active), np.inf),
                   limit=np.full(len(active), max(margin, 0.01)), labels=labels,
                   n_params=PARAMS_PER_PAIR * len(active), params=params, separate=True,
-                  key=content_hash(robot.name, *labels, f"{beta:.6g}", length=12))
+                  curvature=bool(spec.get("curvature", True)),
+                  key=content_hash(robot.name, *labels, f"{beta:.6g}", str(spec.get("curvature", True)),
+                                   length=12))
     return block if active else None
 
 

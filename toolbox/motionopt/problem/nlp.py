@@ -428,7 +428,8 @@ class Transcription:
         basis = ca.SX.sym("basis", 3 * nb)
         Lk = self._local_matrix(basis)
         if grp.separate:
-            self._register(key, tag, self._separate_functions(tag, o), todo, loads)
+            self._register(key, tag, self._separate_functions(tag, o, grp, self._open_rows(grp)),
+                           todo, loads)
             return
         f = ca.Function(tag, [pt.z, pt.y, p, w], [obj, g], ["z", "y", "p", "w"], ["obj", "g"],
                         {"cse": True})
@@ -453,22 +454,51 @@ class Transcription:
                                 {"cse": True}))
         self._register(key, tag, funs, todo, loads)
 
+    def _open_rows(self, grp: Group):
+        """(q, pp, g) of a separate group's rows on the open chains: joint symbols q with no
+        closing leg or arm computed from the others (None when the setup closes none)."""
+        import dataclasses
+
+        setup = self.problem.setup
+        if not (setup.closed_legs or setup.closed_arms):
+            return None
+        pt = PointSymbols(dataclasses.replace(setup, closed_legs=(), closed_arms=()))
+        pp = ca.SX.sym("pp", grp.n_params)
+        _, g = _point_outputs(self.problem, pt, grp, ca.SX(0), pp)
+        if ca.depends_on(g, ca.vertcat(pt.q_s, pt.q_ss, pt.T)):
+            return None  # rows on more than the joint positions: no open form
+        return pt.q, pp, g
+
     @staticmethod
-    def _separate_functions(tag, o) -> list:
+    def _separate_functions(tag, o, grp: Group, open_rows=None) -> list:
         """A separate (kinematic) group's own Functions, none of which touches the dynamics,
         in z-space (the NLP maps them to x with the constant point map z = A x + b, so their
         code stays small): mo_<tag> (z, p) -> g, mo_<tag>_jac (z, p) -> (g, d g / d z) and
-        mo_<tag>_hess (z, p, lam) -> triu(Hess_z(lam . g))."""
+        mo_<tag>_hess (z, p, lam) -> triu of the rows' curvature (an empty matrix when the block's
+        `curvature` is off). With closed chains (`open_rows`: the rows as g(q_open)), the
+        curvature is Jc^T Hess_q(lam . g) Jc at the closed joints q_c(z), Jc = d q_c / d z: exact
+        in the closed joints, the closed form's own curvature left out (differentiating through
+        the legs' and arms' inverse kinematics twice makes the Lagrangian code ~6x larger)."""
         pt, g, p, lam = o["pt"], o["g"], o["p"], o["lam"]
         z = pt.z
+        curvature = grp.blocks[0].curvature
         if ca.depends_on(g, pt.y):
             raise ValueError(f"separate block '{tag}' depends on the dynamics outputs")
         f = ca.Function(tag, [z, p], [g], ["z", "p"], ["g"], {"cse": True})
+        if not curvature:
+            H = ca.SX(z.numel(), z.numel())
+        elif open_rows is None:
+            H = ca.triu(ca.hessian(ca.dot(lam, g), z)[0])
+        else:
+            q_open, pp_open, g_open = open_rows
+            h_open = ca.Function("h_open", [q_open, pp_open, lam],
+                                 [ca.hessian(ca.dot(lam, g_open), q_open)[0]])
+            Jc = ca.jacobian(pt.q, z)
+            H = ca.triu(ca.mtimes(Jc.T, ca.mtimes(h_open(pt.q, p[2:], lam), Jc)))
         return [f, f.jacobian(),  # jac_<tag>: casadi's MX AD through the compiled code uses it
                 ca.Function(tag + "_jac", [z, p], [g, ca.jacobian(g, z)], ["z", "p"], ["g", "jac"],
                             {"cse": True}),
-                ca.Function(tag + "_hess", [z, p, lam], [ca.triu(ca.hessian(ca.dot(lam, g), z)[0])],
-                            ["z", "p", "lam"], ["h"], {"cse": True})]
+                ca.Function(tag + "_hess", [z, p, lam], [H], ["z", "p", "lam"], ["h"], {"cse": True})]
 
     def _register(self, key, stem, funs, todo, loads):
         """Interpreted: keep the SX Functions; compiled: one library keyed by its C source."""

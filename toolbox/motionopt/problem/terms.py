@@ -69,7 +69,7 @@ class Block:
     params: Callable | None = None
     separate: bool = False
     key: str = ""
-
+    curvature: bool = True   # separate blocks: their rows' second derivatives in the Hessian
 
 @dataclass(frozen=True)
 class CoefficientBounds:

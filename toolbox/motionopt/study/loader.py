@@ -22,7 +22,7 @@ from pydantic import ValidationError
 from ..errors import FieldError, UserError
 from ..yamlio import Located, dotted_path, load_yaml
 from .diagnostics import SourceMap, StudyError, located_error, locate_field_error, validation_problems
-from .schema import FrozenDict, StudyConfig, point_hash
+from .schema import FrozenDict, StudyConfig, point_hash, with_default_constraints
 from .sweep import expand, point_label
 
 MAX_EXTENDS_DEPTH = 16
@@ -272,7 +272,7 @@ def load_study(path: str | Path) -> Study:
 
     study_dir = path.resolve().parent
     base_config = _validate(merged, smap)
-    base_raw = _resolve_paths(merged, smap, study_dir, external)
+    base_raw = with_default_constraints(_resolve_paths(merged, smap, study_dir, external))
     base_config = _validate(base_raw, smap)
 
     points = []

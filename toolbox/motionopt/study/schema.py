@@ -432,6 +432,7 @@ class SelfCollisionConstraint(Constraint):
     margin: NonNegative = 0.005        # m
     activation: NonNegative = 0.03     # m: pairs closer than margin + activation get rows
     smoothing: Positive = 0.001        # m: soft minimum over support vertices (conservative)
+    curvature: Bool = True             # the rows' second derivatives in the Hessian (off: IPOPT stalls, docs/performance.md)
 
 
 class GroundClearanceConstraint(Constraint):
@@ -455,6 +456,17 @@ class RestContactsConstraint(Constraint):
 # a motion a robot can execute does not collide with itself, does not drag a swinging foot
 # through the floor, and starts and ends in a stance a stabilizer can hold.
 DEFAULT_CONSTRAINTS = ("self_collision", "ground_clearance", "rest_contacts")
+
+
+def with_default_constraints(data):
+    """`data` (a raw study mapping) with the DEFAULT_CONSTRAINTS it does not list appended, so a
+    sweep can address them by name too (a copy: never the caller's)."""
+    if isinstance(data, dict) and isinstance(data.get("constraints", ()), (list, tuple)):
+        listed = {c.get("type") for c in data.get("constraints") or () if isinstance(c, dict)}
+        missing = [{"type": t} for t in DEFAULT_CONSTRAINTS if t not in listed]
+        if missing:
+            data = {**data, "constraints": list(data.get("constraints") or ()) + missing}
+    return data
 
 
 ConstraintSpec = Annotated[
@@ -610,13 +622,7 @@ class StudyConfig(Model):
     @model_validator(mode="before")
     @classmethod
     def _default_constraints(cls, data):
-        """Append the DEFAULT_CONSTRAINTS a study does not list (a copy: never the caller's)."""
-        if isinstance(data, dict) and isinstance(data.get("constraints", ()), (list, tuple)):
-            listed = {c.get("type") for c in data.get("constraints") or () if isinstance(c, dict)}
-            missing = [{"type": t} for t in DEFAULT_CONSTRAINTS if t not in listed]
-            if missing:
-                data = {**data, "constraints": list(data.get("constraints") or ()) + missing}
-        return data
+        return with_default_constraints(data)
 
     @model_validator(mode="after")
     def _check(self):
