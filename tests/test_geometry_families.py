@@ -72,6 +72,10 @@ def test_rest_contacts_limit_internal_forces_and_the_rest_cop():
     fs = point.wrench("right_foot")
     assert fs[1] == pytest.approx(-40.0, abs=1e-6)
     assert ver.terms["rest:left_foot"] >= expected_tangential * (1 - 1e-9)
+    # the summary's measured rest state: 40 N sideways over the left foot's normal force
+    assert ver.rest["start"]["left_foot"]["tangential_ratio"] == pytest.approx(
+        np.hypot(f[0], f[1]) / f[2], rel=1e-12)
+    assert ver.rest["start"]["left_foot"]["tangential_ratio"] > 0.1
     assert ver.terms_at["rest:left_foot"] in (0.0, 1.0)
     # without the squeeze the feet share the weight and nothing is violated
     share = np.zeros((lay.n_wrench_coef, 6))

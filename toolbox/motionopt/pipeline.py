@@ -269,6 +269,7 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
         summary["ground_clearance"] = geometry.get("ground_clearance")
         summary["object"] = geometry.get("object")
         summary["notes"] = list(problem.terms.notes)
+        summary["rest_contacts"] = ver.rest
         _downstream(outcome.problem, outcome, config, out_dir, summary, progress)
         summary["total_seconds"] = round(time.perf_counter() - t0, 3)
         write_text_atomic(out_dir / "result.json", json.dumps(summary, indent=2, default=float))

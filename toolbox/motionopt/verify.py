@@ -103,6 +103,7 @@ class Verification:
     contact_drift_rotation: float = 0.0  # rad: worst rotation of an extra contact
     object_drift: float = 0.0            # m: worst distance of a second hand from its grasp
     object_drift_rotation: float = 0.0   # rad: worst rotation of a second hand from its grasp
+    rest: dict = field(default_factory=dict)  # rest instant -> contact -> tangential ratio, CoP margin
     dynamics_residual: float = 0.0
     energy: dict = field(default_factory=dict)
     n_dense: int = 0
@@ -178,6 +179,7 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
             if drift > out.contact_drift:
                 out.contact_drift, out.contact_drift_at = drift, float(s)
             out.contact_drift_rotation = max(out.contact_drift_rotation, turn)
+    out.rest = rest_state(problem, sol)
     # the hands holding a carried object keep their relative placement (the grasp closure)
     for name in problem.setup.grasps:
         grasp = robot.grasps[name]
@@ -199,6 +201,33 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
         out.dynamics_residual = res
     out.energy = energy_terms(points, s_dense * sol.T, robot)
     out.criteria = criterion_values(problem, sol)
+    return out
+
+
+def rest_state(problem: MotionProblem, sol: Solution) -> dict:
+    """At the instants the motion is at rest ("start", "end"), per contact: the tangential force
+    over the normal force and the CoP's distance to the nearest sole edge over that axis'
+    half-extent (1: at the centre, 0: on the edge). Pinocchio numbers."""
+    motion = problem.config.get("motion") or {}
+    out = {}
+    for label, s, on in (("start", 0.0, motion.get("rest_start", True)), ("end", 1.0, motion.get("rest_end", True))):
+        if not on or not problem.setup.contacts or not problem.robot.floating_base:
+            continue
+        pt = PointNumeric(problem, sol, s * sol.T)
+        entry = {}
+        for c in problem.setup.contacts:
+            f = np.asarray(pt.wrench(c), float)
+            sole = problem.robot.contacts[c].sole
+            if f[2] <= 1e-9:
+                entry[c] = {"fz": float(f[2]), "tangential_ratio": None, "cop_margin": None}
+                continue
+            px, py = -(f[4] + sole.z_surf * f[0]) / f[2], (f[3] - sole.z_surf * f[1]) / f[2]
+            hx, hy = 0.5 * (sole.x_pos + sole.x_neg), 0.5 * (sole.y_pos + sole.y_neg)
+            margin = min((sole.x_pos - px) / hx, (px + sole.x_neg) / hx,
+                         (sole.y_pos - py) / hy, (py + sole.y_neg) / hy)
+            entry[c] = {"fz": float(f[2]), "tangential_ratio": float(np.hypot(f[0], f[1]) / f[2]),
+                        "cop_margin": float(margin)}
+        out[label] = entry
     return out
 
 
