@@ -14,6 +14,13 @@ from motionopt.verify import verify
 from optim_cases import study_config
 
 
+def _without_geometry(config):
+    """Switch off the default geometry families of issue 11 (in place)."""
+    for c in config["constraints"]:
+        if c["type"] in ("self_collision", "ground_clearance", "rest_contacts"):
+            c["enabled"] = False
+
+
 def test_refinement_adds_points_until_the_dense_check_passes():
     """With 4 constraint points and a voltage limit tight enough to be active, the limit is violated
     between points; refinement adds the violating dense points to the voltage limit only (the
@@ -23,6 +30,7 @@ def test_refinement_adds_points_until_the_dense_check_passes():
                                           "discretization.refinement": {"enabled": True,
                                                                         "tolerance": 0.01,
                                                                         "max_rounds": 4}})
+    _without_geometry(config)  # the voltage limit alone is refined (clearance: test_geometry_families)
     (voltage,) = [c for c in config["constraints"] if c["type"] == "voltage_limits"]
     voltage["scale"] = 0.35
     problem = build_problem(config)
@@ -53,6 +61,9 @@ def test_continuation_on_c_r_ends_on_the_stiff_problem():
     (it matches the dense Pinocchio energy at c_r = 100; at c_r = 10 friction would differ ~5%),
     and the local optimum found is no worse than the direct solve's."""
     config = study_config("mini_kick")
+    # the kick as the paper states it: with the geometry families the soft stage ends in another
+    # local optimum (8.0 J against 7.64 J direct, measured), which this comparison is not about
+    _without_geometry(config)
     direct, _, _, _ = optimize(build_problem(config), solver=dict(config["solver"]))
     config["friction"]["continuation"] = [10.0]
     staged, ver, _, _ = optimize(build_problem(config), solver=dict(config["solver"]))

@@ -11,9 +11,8 @@ import pytest
 
 from motionopt.problem.build import build_problem
 from motionopt.problem.nlp import Transcription, _tag
-from motionopt.solve import default_guess
 
-from optim_cases import hessians, study_config
+from optim_cases import hessians, perturbed_guess, study_config
 
 S_CON = np.linspace(0, 1, 13)
 # 0.05 is an integration point (61 points), 0.037 and 0.7321 are not; 0.5 is on the constraint
@@ -42,13 +41,6 @@ def refined(problem, cache):
     return Transcription(problem, S_CON, hessian="exact", cache=cache, extra_points=EXTRA)
 
 
-def _x(problem, seed):
-    rng = np.random.default_rng(seed)
-    x = default_guess(problem) + 0.05 * rng.normal(size=problem.layout.n_x)
-    x[problem.layout.time_index] = 0.7
-    return x, [100.0, 1.0]
-
-
 def _rows_per_term(tr):
     return Counter(k[0] for k in tr.row_keys())
 
@@ -67,8 +59,9 @@ def test_extra_points_add_rows_of_that_term_only(problem, base, refined):
     # the new rows have the term's own bounds
     lb = dict(zip(kr, refined.lbg))
     ub = dict(zip(kr, refined.ubg))
-    for k in set(kr) - set(kb):
-        assert lb[k] == volt.lb[k[2]] and ub[k] == volt.ub[k[2]]
+    for k in set(kr) - set(kb):  # a labelled row's key ends with its label (the joint)
+        i = volt.labels.index(k[2])
+        assert lb[k] == volt.lb[i] and ub[k] == volt.ub[i]
     # one group per signature; the refinement group evaluates the voltage rows only
     sigs = [g.signature for g in refined.groups]
     assert len(sigs) == len(set(sigs))
@@ -132,7 +125,7 @@ def test_group_names_are_distinct_and_stable(problem, cache, refined):
 
 
 def test_criterion_and_gradient_do_not_change(problem, base, refined):
-    x, p = _x(problem, 0)
+    x, p = perturbed_guess(problem, 0)
     f0, g0 = (np.array(v) for v in base.grad_f_function()(x, p))
     f1, g1 = (np.array(v) for v in refined.grad_f_function()(x, p))
     assert f1 == pytest.approx(f0, rel=1e-13)
@@ -144,7 +137,7 @@ def test_criterion_and_gradient_do_not_change(problem, base, refined):
 
 def test_jacobian_with_refinement_groups_matches_finite_differences(problem, refined):
     tr = refined
-    x, p = _x(problem, 1)
+    x, p = perturbed_guess(problem, 1)
     g_fun = ca.Function("g", [tr.x, tr.p], [tr.g])
     g0, J = (np.array(ca.densify(v)) for v in tr.jac_g_function()(x, p))
     assert np.max(np.abs(g0.ravel() - np.array(g_fun(x, p)).ravel())) <= 1e-12 * max(1.0, np.max(np.abs(g0)))
@@ -170,7 +163,7 @@ def test_jacobian_with_refinement_groups_matches_finite_differences(problem, ref
 
 def test_exact_hessian_with_refinement_groups_equals_casadi_ad(problem, refined):
     tr = refined
-    x, p = _x(problem, 3)
+    x, p = perturbed_guess(problem, 3)
     lg = np.random.default_rng(4).normal(size=tr.g.numel())
     H1, H0 = hessians(tr, x, p, 0.7, lg)
     assert np.max(np.abs(H1 - H0)) <= 1e-11 * np.max(np.abs(H0))
@@ -185,7 +178,7 @@ def test_compiled_refinement_group_equals_interpreted(problem):
     sx = Transcription(problem, S_CON, hessian="gauss-newton", cache={}, extra_points=extra)
     compiled = Transcription(problem, S_CON, hessian="gauss-newton", compile=True, cache={},
                              threads=2, extra_points=extra)
-    x, p = _x(problem, 5)
+    x, p = perturbed_guess(problem, 5)
     lg = np.random.default_rng(6).normal(size=sx.g.numel())
     for a, b in ((sx.jac_g_function()(x, p), compiled.jac_g_function()(x, p)),
                  (sx.grad_f_function()(x, p), compiled.grad_f_function()(x, p)),

@@ -43,4 +43,7 @@ def test_study_loads_and_builds(path):
     assert tr.layout.n_x > 0
     names = {b.name for b in problem.terms.blocks} | {c.name for c in problem.terms.coefficient_bounds}
     for spec in config.get("constraints") or []:
-        assert any(n == spec["name"] or n.startswith(spec["name"] + ":") for n in names), spec["name"]
+        # every term gives rows, or says in a note why it has nothing to constrain here (no
+        # collision shapes, no swinging contact)
+        assert any(n == spec["name"] or n.startswith(spec["name"] + ":") for n in names) or \
+            any(note.startswith(spec["name"] + ":") for note in problem.terms.notes), spec["name"]

@@ -101,7 +101,9 @@ def test_extends_merges_mappings_and_replaces_lists():
     assert c.friction.continuation == (10.0,)  # kept from the base
     assert [t.type for t in c.criteria] == ["energy"]  # list replaced
     assert c.criteria[0].power == "positive"
-    assert [t.type for t in c.constraints] == ["joint_limits", "contact_stability"]
+    # list replaced; the families every study gets unless it lists them follow
+    assert [t.type for t in c.constraints] == ["joint_limits", "contact_stability", "self_collision",
+                                               "ground_clearance", "rest_contacts"]
     assert c.solver.max_iter == 800 and c.solver.tol == 1e-5
     assert [d.source.name for d in study.files] == ["extended_kick.yaml", "base_kick.yaml"]
     # Lines of values still point at the file that wrote them.

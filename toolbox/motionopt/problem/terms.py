@@ -427,6 +427,9 @@ def _self_collision(spec, ctx, path, terms):
                             forced=ctx.forced_pairs)
     if block is not None:
         terms.blocks.append(block)
+    else:
+        terms.notes.append(f"{_name(spec)}: no pair of bodies comes within margin + activation along "
+                           "the first iterate (pairs join when the dense check finds them close)")
 
 
 def sole_corners(sole) -> np.ndarray:
@@ -465,11 +468,12 @@ def _ground_clearance(spec, ctx, path, terms):
     (world, ground z = 0) between the instants it is placed, with margin(s) = `clearance_ramp`,
     a per-point constant, so one compiled Function serves every point."""
     robot, setup = ctx.robot, ctx.setup
-    if not robot.floating_base:
-        return
     names = spec.get("contacts")
     if names is None:
-        names = [c for c in robot.contacts if c not in setup.contacts]
+        names = [c for c in robot.contacts if c not in setup.contacts] if robot.floating_base else []
+    if not names:
+        terms.notes.append(f"{_name(spec)}: no contact of the robot swings in this motion")
+        return
     margin = float(spec.get("margin", 0.005))
     ramp = float(spec.get("ramp", 0.2))
     for k, cname in enumerate(names):
@@ -512,6 +516,7 @@ def _rest_contacts(spec, ctx, path, terms):
     instants = [s for s, on in ((0.0, motion.get("rest_start", True)), (1.0, motion.get("rest_end", True))) if on]
     contacts = list(ctx.setup.contacts)
     if not instants or not contacts or not ctx.robot.floating_base:
+        terms.notes.append(f"{_name(spec)}: the motion has no contact at rest (rest_start / rest_end)")
         return
     ratio = float(spec.get("tangential_ratio", 0.1))
     frac = float(spec.get("cop_margin", 0.2))
