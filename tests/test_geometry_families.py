@@ -20,8 +20,10 @@ SWING = {"left_ankle_pitch": 0.3}
 
 
 def test_clearance_ramp_is_zero_at_placements_and_the_margin_between():
-    assert clearance_ramp(0.0, [0.0, 1.0], 0.005, 0.2) == 0.0
-    assert clearance_ramp(1.0, [0.0, 1.0], 0.005, 0.2) == 0.0
+    # at a placement the study's equalities hold the sole on the ground: no clearance row there
+    assert clearance_ramp(0.0, [0.0, 1.0], 0.005, 0.2) < -0.5
+    assert clearance_ramp(1.0, [0.0, 1.0], 0.005, 0.2) < -0.5
+    assert clearance_ramp(1e-6, [0.0, 1.0], 0.005, 0.2) == pytest.approx(0.005 * (1e-6 / 0.2) ** 3)
     assert clearance_ramp(0.5, [0.0, 1.0], 0.005, 0.2) == 0.005
     assert clearance_ramp(0.1, [0.0, 1.0], 0.005, 0.2) == pytest.approx(0.005 * 0.5 ** 3)
     assert clearance_ramp(0.3, [], 0.005, 0.2) == 0.005  # never placed: the margin throughout
@@ -41,6 +43,7 @@ def test_ground_clearance_dense_check_finds_the_lowest_corner():
         R, p, _ = frame_world(problem, sol, si, "left_sole")
         z = (sole_corners(sole) @ R.T + p)[:, 2]
         shortfall.append(max(0.0, float(np.max(clearance_ramp(si, [0.0, 1.0], 0.005, 0.2) - z))))
+    assert shortfall[0] == shortfall[-1] == 0.0  # placed: nothing asked
     k = int(np.argmax(shortfall))
     assert 0 < k < len(s) - 1 and shortfall[k] > 0.002  # the planted dip: interior, millimetres
     ver = verify(problem, sol, dense_factor=DENSE, tol=0.0)

@@ -159,8 +159,6 @@ WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1
 # "Solve", variants pipeline / pipeline-mu6): the first refinement round takes 79 instead of 108
 # iterations on the throw, 60 instead of 93 on the lift (whose total is higher: two more rounds).
 NEW_ROWS_MU_INIT = 1e-4
-WARM_RETRY_OPTIONS = {"warm_start_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6,
-                      "warm_start_mult_bound_push": 1e-6}
 
 
 def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = None,
@@ -218,22 +216,6 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     elapsed = time.perf_counter() - t1
     stats = solver.stats()
     solver_status = stats.get("return_status", "unknown")
-    retried = None
-    if warm is not None and _STATUS.get(solver_status, "failed") in ("infeasible", "failed"):
-        # measured (tests/test_nlp_warm.py, mini kick + 2 points): a warm start that is already
-        # optimal but whose slacks sit 1e-9 from their bounds can fail its first line search and
-        # end "infeasible" in the restoration phase; the same start with the bound pushes of
-        # WARM_RETRY_OPTIONS converges in a few iterations
-        retried = solver_status
-        first_iterations = int(stats.get("iter_count", 0))
-        nlp_opts["ipopt"] = {**ipopt, **WARM_RETRY_OPTIONS, **(opts.get("options") or {})}
-        solver = ca.nlpsol("motion", "ipopt", tr.nlp(), nlp_opts)
-        t1 = time.perf_counter()
-        res = solver(**args)
-        elapsed += time.perf_counter() - t1
-        stats = dict(solver.stats())
-        stats["iter_count"] = first_iterations + int(stats.get("iter_count", 0))
-        solver_status = stats.get("return_status", "unknown")
     x = np.array(res["x"]).ravel()
     g = np.array(res["g"]).ravel()
     viol = float(np.max(np.concatenate([[0.0], tr.lbg - g, g - tr.ubg]))) if g.size else 0.0
@@ -243,8 +225,6 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     # iterations whose step needed a Hessian perturbation (inertia correction: extra factorizations)
     reg = (stats.get("iterations") or {}).get("regularization_size") or []
     timing["regularized_iterations"] = int(sum(1 for r in reg if r > 0))
-    if retried:
-        timing["warm_retry"] = retried  # the first warm attempt's status (then retried)
     return SolveOutcome(
         status=_STATUS.get(solver_status, "failed"), solver_status=solver_status,
         iterations=int(stats.get("iter_count", 0)), solve_seconds=elapsed, build_seconds=build,

@@ -452,14 +452,22 @@ def placement_instants(config: dict, frame: str, on_ground_start: bool, on_groun
     return sorted(out)
 
 
+PLACED = -1.0  # m: the clearance asked of a sole at an instant where it is placed (no row)
+
+
 def clearance_ramp(s: float, placed: list, margin: float, ramp: float) -> float:
     """The clearance a swinging sole needs at s: `margin`, reduced to 0 within `ramp` (fraction
     of T) of the instants where it is placed, as the cube of the distance to them: a foot that
-    lifts off at rest (zero velocity and acceleration) rises like the cube of time."""
+    lifts off at rest (zero velocity and acceleration) rises like the cube of time. At a
+    placement itself the study's position and orientation equalities put the corners on the
+    ground: rows there would repeat them (dependent active constraints, on which IPOPT's warm
+    starts fall into restoration), so they ask for nothing (PLACED)."""
     if not placed:
         return margin
     gap = min(abs(s - p) for p in placed)
-    return margin * min(1.0, gap / ramp) ** 3 if ramp > 0 else (margin if gap > 0 else 0.0)
+    if gap < 1e-9:
+        return PLACED
+    return margin * min(1.0, gap / ramp) ** 3 if ramp > 0 else margin
 
 
 @constraint("ground_clearance")
