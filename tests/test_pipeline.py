@@ -44,13 +44,32 @@ def test_run_converges_and_writes_every_stage(mini_kick_run):
     sol = Solution.load(point / "solution.npz")
     assert sol.T == pytest.approx(summary["final_time"])
     ref = Reference.load(point / "reference.npz")
-    assert ref.t[-1] == pytest.approx(sol.T)
-    assert np.allclose(np.diff(ref.t), 1 / 200.0, atol=1e-3 / 200)  # default 200 Hz
+    assert ref.t[-1] == pytest.approx(sol.T, abs=1 / 200.0)
+    # default 200 Hz: rows at k / 200 s; the end T is the last row (tests/test_controller_grid.py)
+    n = ref.meta["grid"]["rows_on_grid"]
+    assert np.max(np.abs(ref.t[:n] - np.arange(n) / 200.0)) <= 1e-12
+    assert ref.meta["grid"]["t_end"] == sol.T
     q, _, _ = sol.joints(ref.t)
     assert np.allclose(ref.q, q, atol=1e-12)
     post = json.loads((point / "post.json").read_text())
     assert "toppra" in post and "limits" in post
     assert (out / "summary.csv").is_file()
+
+
+def test_simulate_the_kick(mini_kick_run):
+    """`motionopt simulate` on the mini kick's run folder: a verdict in seconds, exit code 0 when
+    it passes, 1 when it does not (issue 12); the report then adds the simulation plots."""
+    _, out = mini_kick_run
+    (point,) = [p for p in out.iterdir() if (p / "reference.npz").is_file()]
+    proc = _run(["simulate", str(point), "--no-robustness", "--hold", "0.5"], cwd=out.parent)
+    report = json.loads((point / "simulate.json").read_text())
+    assert report["verdict"] in ("stays up", "falls")
+    assert proc.returncode == (0 if report["passed"] else 1), proc.stderr
+    assert proc.stdout.startswith(report["verdict"])
+    rep = _run(["report", str(point), "--out", str(out.parent / "report")], cwd=out.parent)
+    assert rep.returncode == 0, rep.stderr
+    assert (out.parent / "report" / "tracking_error.png").is_file()
+    assert (out.parent / "report" / "cop_margin.png").is_file()
 
 
 def test_rerun_resumes_without_solving(mini_kick_run):

@@ -20,6 +20,58 @@ _ARRAYS = ("t", "q", "qd", "qdd", "base_pose", "base_twist", "base_acc", "tau", 
            "com", "zmp")
 
 
+END_SNAP = 1e-3  # of a period: an end this close to a grid time is that grid row
+
+
+def controller_times(t0: float, t1: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """Row times of a controller at `rate` [Hz] over a motion on [t0, t1], and the instant of the
+    motion each row carries: (t, at), both (N,).
+
+    t: t0 + k / rate exactly. The end t1 is always the last row, handled explicitly: when t1 is
+    within 1e-3 of a period of a grid time (an optimizer's final time at its bound ends up a few ns
+    off it), that grid row is the last and carries the state at t1 (at[-1] = t1; the end moves by
+    less than 1e-3 of a period); otherwise the grid stops at the last time before t1 and a last row
+    at t1 itself follows, after a shorter interval. The grid is never stretched to end at t1 (a
+    controller playing one row per period would run such a table fast), the end never dropped."""
+    steps = (t1 - t0) * rate
+    n = int(np.floor(steps + END_SNAP))
+    t = t0 + np.arange(n + 1) / rate
+    if steps - n > END_SNAP:
+        t = np.append(t, t1)
+    at = t.copy()
+    at[-1] = t1
+    return t, at
+
+
+def grid_description(t: np.ndarray, t_end: float, rate: float) -> dict:
+    """What `controller_times` made of a motion ending at `t_end`, for `meta["grid"]`, sidecars
+    and FMU descriptions: the rate, the rule, how many rows are on the grid, and how the end was
+    handled (its row on the grid, moved by `end_shift` [s], or a last row off it after
+    `last_interval` [s])."""
+    t = np.asarray(t, float)
+    off = len(t) > 1 and (t[-1] - t[-2]) * rate < 1.0 - END_SNAP  # a short last interval
+    return {"rate_hz": float(rate), "rule": "t_k = t_0 + k / rate_hz", "t_0": float(t[0]),
+            "rows_on_grid": len(t) - 1 if off else len(t), "t_end": float(t_end),
+            "end": "last row at the motion's end, off the grid" if off else
+                   "last grid row carries the motion's end",
+            "end_shift": 0.0 if off else float(t[-1] - t_end),
+            "last_interval": float(t[-1] - t[-2]) if len(t) > 1 else 0.0}
+
+
+def grid_sentence(grid: dict) -> str:
+    """One line a person reads in a sidecar or an FMU description."""
+    rate, n = grid["rate_hz"], grid["rows_on_grid"]
+    text = f"rows at t = t_0 + k / {rate:g} Hz exactly (k = 0..{n - 1})"
+    if grid["end"].startswith("last row"):
+        text += (f", then a last row at the motion's end t = {grid['t_end']:.9g} s, "
+                 f"{grid['last_interval'] * 1e3:.4g} ms after the previous one (a player at "
+                 f"{rate:g} Hz plays it one period after that row, up to one period late)")
+    else:
+        text += (f"; the last one carries the motion's end t = {grid['t_end']:.9g} s "
+                 f"({grid['end_shift']:.2g} s from its grid time)")
+    return text
+
+
 @dataclass(frozen=True)
 class Reference:
     """Sampled motion. N samples, n actuated joints, SI units.
@@ -115,18 +167,21 @@ class Reference:
     def load(cls, path: str | os.PathLike) -> "Reference":
         from .errors import UserError
 
+        from .npzfile import read_npz
+
         path = Path(path)
+        data = read_npz(path, "reference")
+        missing = [name for name in ("header", *_ARRAYS) if name not in data]
+        if missing:
+            raise UserError(f"not a motionopt reference file (no {', '.join(missing)})", source=str(path))
         try:
-            data = np.load(path, allow_pickle=False)
             header = json.loads(bytes(data["header"]).decode())
-        except FileNotFoundError:
-            raise UserError("reference file not found", source=str(path)) from None
-        except (OSError, ValueError, KeyError) as exc:
-            raise UserError(f"not a motionopt reference file ({exc})", source=str(path)) from None
-        arrays = {name: np.array(data[name]) for name in _ARRAYS}
-        wrenches = {k.split("::", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("wrench::")}
-        cop = {k.split("::", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("cop::")}
-        grasp = {k.split("::", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("grasp::")}
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise UserError(f"not a motionopt reference file (header: {exc})", source=str(path)) from None
+        arrays = {name: data[name] for name in _ARRAYS}
+        wrenches = {k.split("::", 1)[1]: data[k] for k in data if k.startswith("wrench::")}
+        cop = {k.split("::", 1)[1]: data[k] for k in data if k.startswith("cop::")}
+        grasp = {k.split("::", 1)[1]: data[k] for k in data if k.startswith("grasp::")}
         return cls(robot=header["robot"], joint_names=tuple(header["joint_names"]),
                    wrenches=wrenches, cop=cop, meta=header.get("meta", {}), grasp=grasp, **arrays)
 
