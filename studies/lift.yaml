@@ -64,6 +64,9 @@ solver:
   compile: true           # C code of the per-point functions, built once per machine (cache)
   max_iter: 1000
   time_limit: 3600
+  # measured on the box lift (docs/performance.md): from IPOPT's default barrier start 0.1 the
+  # monotone strategy steps into restoration and stalls; from 0.01 it converges (114 iterations)
+  options: {mu_init: 0.01}
 post:
   rate: 200.0
   # holding 8 kg, the return to half-sitting at the default transition speed (half of qd_max,
