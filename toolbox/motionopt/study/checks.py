@@ -87,6 +87,11 @@ def _robot_checks(config, robot) -> list[tuple[tuple, str]]:
         if term.type == "joint_limits":
             for name in term.overrides:
                 joint(("constraints", i, "overrides", name), name)
+    if config.post.checks:
+        from ..post.options import robot_option_problems
+
+        out += [(("post", "checks") + tuple(sub), message)
+                for sub, message in robot_option_problems(dict(config.post.checks), robot)]
     return out
 
 
@@ -117,6 +122,28 @@ def check_robot_names(study: Study, load: Callable | None = None) -> dict:
         problems.sort(key=lambda p: (p[0], p[1]))
         raise StudyError([p[2] for p in problems])
     return robots
+
+
+def check_linear_solvers(study: Study, available: Callable | None = None) -> None:
+    """A linear solver other than the built-in ones (an HSL solver, Pardiso) must load in this
+    IPOPT: probed once per name, so `validate` says so instead of every point failing."""
+    from ..ipopt_options import BUILT_IN_SOLVERS
+
+    probed: dict = {}
+    for point in study.points:
+        solver = point.config.solver
+        for path, name in ((("solver", "linear_solver"), solver.linear_solver),
+                           (("solver", "options", "linear_solver"), solver.options.get("linear_solver"))):
+            if name is None or name in BUILT_IN_SOLVERS:
+                continue
+            if name not in probed:
+                if available is None:
+                    from ..solve import linear_solver_available as available
+                probed[name] = available(name)
+            if not probed[name]:
+                raise located_error(point.sources, path, f"linear solver '{name}' is not available: "
+                                    "IPOPT cannot load it (HSL / Pardiso library not installed; "
+                                    f"expected one of: {', '.join(BUILT_IN_SOLVERS)})")
 
 
 def _from_sweep(point, path) -> bool:

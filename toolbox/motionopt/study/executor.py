@@ -171,8 +171,9 @@ def execute_point(task: dict) -> dict:
     with store.point_lock(digest) as got:
         if not got:
             return {"hash": digest, "status": "busy"}
-        existing = store.read_summary(digest)
-        if existing is not None and not (task.get("retry") and existing.get("status") in FAILED_STATUSES):
+        state = store.inspect(digest)
+        existing = state.summary
+        if state.finished and not (task.get("retry") and existing.get("status") in FAILED_STATUSES):
             return {**existing, "skipped": True}
         attempt = int(existing.get("attempt") or 1) + 1 if existing else 1
         folder = store.clean_point(digest)
@@ -207,6 +208,14 @@ def execute_point(task: dict) -> dict:
         result = _read_result(result_path)
         if SHUTDOWN.is_set() and (result is None or result.get("interrupted")):
             return {"hash": digest, "status": "interrupted"}  # stays unfinished, redone next run
+        from ..errors import StorageError
+        from .worker import STORAGE_EXIT
+
+        if result is not None and result.get("storage"):  # the runner's writes hit a full disk
+            raise StorageError(str(result.get("error")).removeprefix("StorageError: "))
+        if result is None and returncode == STORAGE_EXIT:
+            raise StorageError(f"the point process could not write its result (disk full; "
+                               "nothing finished is lost; free space and run again)", source=str(folder))
 
         record = compose_summary(task, result, timed_out=timed_out, returncode=returncode)
         record.update(attempt=attempt, wall_seconds=round(wall, 4), started=started, finished=_now(),
@@ -216,6 +225,9 @@ def execute_point(task: dict) -> dict:
                 leftover.unlink()
             except FileNotFoundError:
                 pass
+        from ..checksums import folder_checksums
+
+        record["files"] = folder_checksums(folder)  # what this summary vouches for
         store.write_summary(digest, record)
         return record
 
@@ -277,11 +289,16 @@ def compose_summary(task: dict, result: dict | None, *, timed_out: bool = False,
                 status = "failed"
             else:
                 error = runner_summary.get("error")
+                if status == "failed" and not error:  # every failed point says why
+                    why = runner_summary.get("solver_status")
+                    error = f"the runner reported 'failed' without a reason{f' ({why})' if why else ''}"
     record = {
         "hash": task["hash"], "status": status, "error": error,
         "study": task.get("study"), "index": task.get("index"),
         "overrides": jsonable(task.get("overrides") or {}),
         "warm_start": task.get("warm_start_hash") or task.get("warm_start"),
+        # the point it would start from by the study's rule (sweep order), used only if converged
+        "warm_start_source": task.get("warm_start_source"),
         "runner": task.get("runner_name"),
     }
     if error_path is not None:

@@ -489,16 +489,27 @@ CONSTRAINT_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
 # ---- solver, post-processing, outputs -------------------------------------------------------
 
 
+def _ipopt_options(options):
+    """Only the allow-listed IPOPT options (numbers, keywords: nothing naming a file or library)."""
+    from ..ipopt_options import check_option
+
+    for name, value in options.items():
+        problem = check_option(name, value)
+        if problem:
+            raise field_error((name,), problem)
+    return options
+
+
 class Solver(Model):
     hessian: Literal["exact", "gauss-newton", "limited-memory"] = "exact"
     tol: Positive = 1.0e-6
-    max_iter: Annotated[Int, Field(ge=0)] = 500
-    linear_solver: Name = "mumps"
+    max_iter: Annotated[Int, Field(ge=0, le=2**31 - 1)] = 500  # IPOPT's integer range
+    linear_solver: Literal["mumps", "spral", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso"] = "mumps"
     print_level: Annotated[Int, Field(ge=0, le=12)] = 0
     compile: Bool = True
     time_limit: Positive = 900.0
     warm_start: Name = "nearest"  # 'nearest' | 'none' | path to a finished run folder
-    options: Map(Scalar) = Field(default_factory=lambda: FrozenDict())
+    options: Annotated[Map(Scalar), AfterValidator(_ipopt_options)] = Field(default_factory=lambda: FrozenDict())
 
 
 class Post(Model):
@@ -506,7 +517,8 @@ class Post(Model):
     rate: Positive = 200.0
     retime_factor: Optional[Positive] = None
     # options of motionopt.post.post_process (docs/post.md), e.g. accel_limits, jerk_limits,
-    # transition_payload; names checked here, values by the post stage (they need the robot)
+    # transition_payload; names and values checked here (post/options.py), robot names with the
+    # robot (study/checks.py)
     checks: Map(Any) = Field(default_factory=lambda: FrozenDict())
 
     @model_validator(mode="after")
@@ -522,6 +534,10 @@ class Post(Model):
                 hint = get_close_matches(key, known, n=1)
                 raise field_error(("checks", key), "unknown post option" + (
                     f" (did you mean '{hint[0]}'?)" if hint else f" (known: {', '.join(known)})"))
+        from ..post.options import option_problems
+
+        for subpath, message in option_problems(self.checks)[:1]:  # values too, at load
+            raise field_error(("checks", *subpath), message)
         return self
 
 
@@ -618,11 +634,15 @@ class Sweep(Model):
 # ---- the study ------------------------------------------------------------------------------
 
 _FOLDER_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
+MAX_NAME_LENGTH = 100  # the store folder and export files (<name>.fmu, <name>_...) stay < 255 bytes
 
 
 def _folder_name(v: str) -> str:
+    if len(v) > MAX_NAME_LENGTH:
+        raise field_error((), f"{len(v)} characters (expected a folder name of at most "
+                          f"{MAX_NAME_LENGTH}: it names the result store and the export files)")
     if not _FOLDER_NAME.match(v):
-        raise field_error((), f"got '{v}' (expected a folder name: letters, digits, '_', '-' or '.', "
+        raise field_error((), f"got {v!r} (expected a folder name: letters, digits, '_', '-' or '.', "
                           "starting with a letter or digit)")
     return v
 
