@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError
+from .errors import StorageError, UserError
 
 PROGRESS_ENV = "MOTIONOPT_PROGRESS"  # set to 1 to stream IPOPT iterations to stderr
 
@@ -60,7 +60,23 @@ def continuation(problem, s_con, *, solver: dict, cache: dict, x0=None, progress
                            label=f"[c_r={c_r:g}] ", warm=warm)
         stages.append(out)
         x, warm = out.x, (out if out.converged else None)
+        problem = relinearize(problem, out)
     return stages
+
+
+def relinearize(problem, outcome, forced=()):
+    """The problem with its linearized terms (self-collision) about `outcome`'s solution."""
+    from .geometry.constraint import relinearized
+
+    return relinearized(problem, outcome.solution, forced)
+
+
+def relinearize_x(problem, x, s_con):
+    """The problem linearized about a decision vector (a warm start)."""
+    from .geometry.constraint import relinearized
+    from .solve import solution_from_x
+
+    return relinearized(problem, solution_from_x(problem, x, s_con))
 
 
 def _timed_solve(phases, *args, **kwargs):
@@ -112,15 +128,23 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
     time_limit = float(solver.get("time_limit") or 0) or None
     started = time.perf_counter()
     announce(progress, "solve", _plan(problem, solver, disc))
+    if warm_x is not None:
+        problem = relinearize_x(problem, warm_x, s_con)
     stages = continuation(problem, s_con, solver=solver, cache=cache, x0=warm_x, progress=progress,
                           time_limit=time_limit, phases=phases)
     solves = [(o.iterations, o.solve_seconds) for o in stages]  # every IPOPT run, in order
+<<<<<<< HEAD
     queued = sum(o.timing.get("optimized_queued", 0) for o in stages)  # quick libraries in use
+=======
+    if stages:
+        problem = relinearize(problem, stages[-1])
+>>>>>>> main
     x = stages[-1].x if stages else warm_x
     stage = stages[-1] if stages and stages[-1].converged else None
     refine = disc.get("refinement") or {}
     tol = float(refine.get("tolerance", 0.01))
     extra: dict = {}  # term name -> refinement points (off s_con) of that term
+    forced: list = []  # collision pairs the dense check found too close (names)
     rounds = 0
     previous = None
     while True:
@@ -146,26 +170,35 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
         with phases("dense_check", f"{n_dense} points ({factor}x the constraint grid) recomputed "
                                    "with Pinocchio"):
             ver = verify(problem, out.solution, dense_factor=factor, tol=tol,
-                         dyn_function=cache.get("dyn"))
+                         dyn_function=cache.get("dyn"), extra_points=out.extra_points)
         announce(progress, "dense check", f"worst violation {ver.max_violation:.3g} "
                  f"({', '.join(f'{k} {v:.2g}' for k, v in ver.families.items() if v > 0) or 'none'})")
+        # collision pairs too close on the dense grid join the active set; the next solve is
+        # linearized about this one
+        new_pairs = sorted(set(ver.too_close_pairs) - set(forced))
+        forced = sorted(set(forced) | set(ver.too_close_pairs))
+        next_problem = relinearize(problem, out, forced)
         if (not refine.get("enabled", True) or not out.converged
                 or ver.max_violation <= tol
                 or rounds >= int(refine.get("max_rounds", 3))):
             break
         new = refinement_points(problem, ver, s_con, extra, tol)
-        if not new:
+        if not new and not new_pairs and not ver.stale_linearization:
             break
         announce(progress, "refinement", f"round {rounds + 1}: "
-                 + ", ".join(f"{k} +{len(v)} points" for k, v in new.items())
+                 + ", ".join([f"{k} +{len(v)} points" for k, v in new.items()]
+                             + ([f"self_collision +{len(new_pairs)} pairs"] if new_pairs else [])
+                             + (["self_collision relinearized"] if ver.stale_linearization else []))
                  + f" (violations above the tolerance {tol:g}), warm re-solve")
         previous = (out, ver, extra)
+        problem = next_problem
         extra = {**extra, **{k: np.union1d(extra.get(k, []), v) for k, v in new.items()}}
         rounds += 1
     out.timing["optimized_queued"] = queued  # libraries used quick, their optimized build queued
     out.iterations = sum(n for n, _ in solves)
     out.solve_seconds = sum(t for _, t in solves)
     out.timing["solve_iterations"] = [n for n, _ in solves]  # continuation stages, then rounds
+    out.problem = problem  # the problem the outcome solved (its linearized terms included)
     return out, ver, rounds, s_con
 
 
@@ -202,15 +235,17 @@ def sample_reference(problem, sol, rate: float, meta: dict | None = None):
     t, at = controller_times(0.0, sol.T, rate)
     q, qd, qdd = sol.joints(at)
     setup = problem.setup
-    if setup.closed_legs:
-        from .numeric import close_legs
+    if setup.closed_legs or setup.closed_arms:
+        from .numeric import close_chains
 
         for k in range(len(t)):
-            q[k], qd[k], qdd[k] = close_legs(problem.robot, setup, q[k], qd[k], qdd[k])
+            q[k], qd[k], qdd[k] = close_chains(problem.robot, setup, q[k], qd[k], qdd[k])
     others = sol.wrenches(at)
     info = {"support": setup.support, "others": list(setup.extra_contacts), "rate": rate,
             "grid": grid_description(t, sol.T, rate),
             "friction": setup.friction, "c_r": setup.c_r if setup.friction else None, **(meta or {})}
+    if problem.object is not None:
+        info["object"] = problem.object
     return reference_from_joint_motion(problem.robot, t, q, qd, qdd, support=setup.support,
                                        support_placement=setup.support_placement,
                                        other_wrenches=others, friction=setup.friction,
@@ -220,7 +255,6 @@ def sample_reference(problem, sol, rate: float, meta: dict | None = None):
 def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> dict:
     """Solve one resolved study point into `out_dir`; return its summary record."""
     from .problem.build import build_problem
-    from .solution import Solution
     from .atomic import write_text_atomic
 
     out_dir = Path(out_dir)
@@ -244,13 +278,9 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
                     "phases": phases.rounded()}
         with phases("build", _describe_build(motion_config)):
             problem = build_problem(motion_config)
-        warm_x = None
-        if warm_start:
-            try:
-                prev = Solution.load(Path(warm_start) / "solution.npz")
-                warm_x = _warm_x(problem, prev)
-            except UserError:
-                warm_x = None
+        warm_x, warm_error = warm_start_x(problem, warm_start)
+        if warm_error:
+            print(f"warm start not used: {warm_error}", file=progress, flush=True)
         solver = dict(config.get("solver") or {})
         outcome, ver, rounds, s_con = optimize(problem, solver=solver, warm_x=warm_x, progress=progress,
                                                phases=phases)
@@ -258,6 +288,7 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
         summary = {
             "status": outcome.status,
             "solver_status": outcome.solver_status,
+            "error": outcome.error,
             "iterations": outcome.iterations,
             "solve_seconds": round(outcome.solve_seconds, 4),
             "build_seconds": round(outcome.build_seconds, 4),
@@ -276,11 +307,24 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
             "constraint_points": len(s_con),
             "dense_points": ver.n_dense,
             "warm_start": str(warm_start) if warm_x is not None else None,
+            "warm_start_error": warm_error,
             "postures": posture_summaries,
             **ver.energy,
         }
+<<<<<<< HEAD
         _downstream(problem, outcome, config, out_dir, summary, progress, phases)
         _start_background_build(outcome, progress)
+=======
+        geometry = _geometry_summary(outcome.problem, outcome.solution, ver, progress)
+        summary["min_self_distance"] = geometry.get("min_self_distance")
+        summary["self_distance"] = geometry.get("self_distance")
+        summary["min_ground_clearance"] = geometry.get("min_ground_clearance")
+        summary["ground_clearance"] = geometry.get("ground_clearance")
+        summary["object"] = geometry.get("object")
+        summary["notes"] = list(problem.terms.notes)
+        summary["rest_contacts"] = ver.rest
+        _downstream(outcome.problem, outcome, config, out_dir, summary, progress, phases)
+>>>>>>> main
         summary["phases"] = phases.rounded()
         summary["total_seconds"] = round(time.perf_counter() - t0, 3)
         write_text_atomic(out_dir / "result.json", json.dumps(summary, indent=2, default=float))
@@ -289,6 +333,7 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
         progress.close()
 
 
+<<<<<<< HEAD
 def _start_background_build(outcome, progress) -> None:
     """When this run used quick (-O0) libraries, start their optimized build in the background now
     that the run is done (problem.background_build; during the run it would share the cores)."""
@@ -302,6 +347,31 @@ def _start_background_build(outcome, progress) -> None:
     if pid is not None:
         announce(progress, "compile", f"optimized build of the compiled code started in the background "
                  f"(pid {pid}, nice 19, a few CPU minutes once per machine): later runs solve faster")
+=======
+def _geometry_summary(problem, sol, ver, progress) -> dict:
+    """What the motion's geometry really is (1 kHz, coal and Pinocchio: geometry.report): the
+    minimum self distance and ground clearance, and a carried object's grasp drift."""
+    from .geometry.report import RATE, motion_geometry
+    from .phases import announce
+
+    started = time.perf_counter()
+    out = motion_geometry(problem, sol)
+    if problem.object is not None:
+        out["object"] = {**problem.object, "drift": ver.object_drift,
+                         "drift_rotation": ver.object_drift_rotation}
+    parts = []
+    if "min_self_distance" in out:
+        d = out["self_distance"]
+        parts.append(f"min self distance {out['min_self_distance'] * 1000:.1f} mm ({d['pair']}, t={d['time']:.3f} s)")
+    if "min_ground_clearance" in out:
+        c = out["ground_clearance"]
+        parts.append(f"min ground clearance {out['min_ground_clearance'] * 1000:.2f} mm ({c['contact']} "
+                     f"{c['corner']}, t={c['time']:.3f} s)")
+    if parts:
+        announce(progress, "geometry", f"at {RATE:g} Hz (coal, Pinocchio): " + "; ".join(parts)
+                 + f" [{time.perf_counter() - started:.1f} s]")
+    return out
+>>>>>>> main
 
 
 def _describe_build(config: dict) -> str:
@@ -312,6 +382,22 @@ def _describe_build(config: dict) -> str:
             f"{disc.get('coefficients')} spline coefficients per joint, "
             f"{disc.get('integration_points')} integration and {disc.get('constraint_points')} "
             f"constraint points, {len(config.get('constraints') or [])} constraint terms")
+
+
+def warm_start_x(problem, folder) -> tuple[np.ndarray | None, str | None]:
+    """(x0 from the finished point `folder`'s solution.npz, None), or (None, why not): a missing,
+    truncated or corrupt file, or one that does not fit this problem, means a cold start, never a
+    failed point."""
+    from .solution import Solution
+
+    if not folder:
+        return None, None
+    try:
+        return _warm_x(problem, Solution.load(Path(folder) / "solution.npz")), None
+    except UserError as exc:
+        return None, str(exc)
+    except (ValueError, IndexError, TypeError, np.linalg.LinAlgError) as exc:
+        return None, f"{Path(folder) / 'solution.npz'}: does not fit this problem ({exc})"
 
 
 def _warm_x(problem, prev):
@@ -390,6 +476,8 @@ def _simulate(sim_cfg: dict, out_dir: Path, summary: dict, progress) -> None:
 
     try:
         summary["simulate"] = summary_of(simulate_result(out_dir, sim_cfg, progress=progress))
+    except StorageError:
+        raise  # a full disk: the point stays unfinished
     except UserError as exc:
         summary["simulate_error"] = str(exc)
         announce(progress, "simulate", f"failed: {exc}")
@@ -404,7 +492,8 @@ def _post(problem, config, post_cfg, ref, out_dir: Path, summary: dict) -> None:
         if post_cfg.get("retime_factor"):
             options["retime_factors"] = [float(post_cfg["retime_factor"])]
         unloaded = None  # the robot without the study's extra masses, for the transition into the start
-        if (config.get("motion") or {}).get("extra_masses"):
+        motion = config.get("motion") or {}
+        if motion.get("extra_masses") or motion.get("object"):
             from .model import load_robot
 
             unloaded = load_robot(config["robot"])
@@ -413,6 +502,8 @@ def _post(problem, config, post_cfg, ref, out_dir: Path, summary: dict) -> None:
         summary["post_ok"] = bool(report.get("ok"))
         failures = report.get("failures") or []
         summary["post_failure"] = describe_failure(failures[0]) if failures else None
+    except StorageError:
+        raise  # a full disk is not a post-processing result: the point stays unfinished
     except UserError as exc:
         summary["post_error"] = str(exc)
 
@@ -443,6 +534,8 @@ def _export(config, formats, ref, out_dir: Path, summary: dict, progress) -> Non
 
         paths = export_reference(ref, out_dir / "export", formats, name=config.get("name") or "motion")
         summary["exports"] = [str(p.relative_to(out_dir)) for p in paths]
+    except StorageError:
+        raise  # a full disk: the point stays unfinished
     except UserError as exc:
         summary["exports_error"] = str(exc)
         announce(progress, "export", f"failed: {exc}")

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .numeric import close_legs, friction_torque, support_base_state, support_wrench
+from .numeric import close_chains, friction_torque, support_base_state, support_wrench
 from .problem.build import MotionProblem
 from .solution import Solution
 
@@ -37,7 +37,7 @@ class PointNumeric:
         model = robot.model
         data = robot.new_data()  # this point's workspace, also lent to the numeric helpers
         q, qd, qdd = (a[0] for a in sol.joints(np.array([t])))
-        q, qd, qdd = close_legs(robot, setup, q, qd, qdd, data=data)
+        q, qd, qdd = close_chains(robot, setup, q, qd, qdd, data=data)
         self.t = float(t)
         self.q, self.qd, self.qdd, self.T = q, qd, qdd, sol.T
         self.q_s, self.q_ss = qd * sol.T, qdd * sol.T ** 2
@@ -101,9 +101,15 @@ class Verification:
     contact_drift: float = 0.0           # m: worst distance of an extra contact from its place
     contact_drift_at: float | None = None  # s of that worst distance
     contact_drift_rotation: float = 0.0  # rad: worst rotation of an extra contact
+    object_drift: float = 0.0            # m: worst distance of a second hand from its grasp
+    object_drift_rotation: float = 0.0   # rad: worst rotation of a second hand from its grasp
+    rest: dict = field(default_factory=dict)  # rest instant -> contact -> tangential ratio, CoP margin
     dynamics_residual: float = 0.0
     energy: dict = field(default_factory=dict)
     n_dense: int = 0
+    too_close_pairs: list = field(default_factory=list)  # collision pairs below their margin
+    stale_linearization: bool = False  # a linearized term is violated at its own points
+    min_self_distance: dict = field(default_factory=dict)  # distance [m], pair, s on the dense grid
 
     @property
     def max_violation(self) -> float:
@@ -117,8 +123,9 @@ def _violation(g, lb, ub, limit):
 
 
 def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol: float = 0.01,
-           dyn_function=None) -> Verification:
-    """Dense check of `sol`; `dyn_function(z) -> y` (optional) for the dynamics residual."""
+           dyn_function=None, extra_points: dict | None = None) -> Verification:
+    """Dense check of `sol`; `dyn_function(z) -> y` (optional) for the dynamics residual;
+    `extra_points`: the refinement points each term held at (term name -> s values)."""
     import pinocchio as pin
 
     robot = problem.robot
@@ -139,13 +146,26 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
     for b in terms.blocks:
         if b.family == "contact_closure":  # an equality of the formulation, not a limit: see drift
             continue
+        if b.family == "self_collision":  # the truth: coal distances of every candidate pair
+            from .geometry.constraint import dense_check
+
+            grid = sol.s_con if sol.s_con is not None else np.linspace(0.0, 1.0, n_con)
+            held = np.union1d(grid, (extra_points or {}).get(b.name, []))
+            check = dense_check(problem, b, [pt.q_full for pt in points], s_dense, tol, held)
+            _record(out, b.family, check.violations, tol, b.name, points=check.refine)
+            out.too_close_pairs = sorted(set(out.too_close_pairs) | check.too_close)
+            out.stale_linearization = out.stale_linearization or check.stale
+            d, pair, s = check.minimum
+            out.min_self_distance = {"distance": d, "pair": pair, "s": s}
+            continue
         if b.at:
             pts = [(PointNumeric(problem, sol, a * sol.T), a) for a in b.at]
         else:
             pts = list(zip(points, s_dense))
         vals = []
         for pt, s in pts:
-            g = np.array(_numeric(b.expr(pt))).ravel()
+            value = b.expr(pt, b.params(float(s))) if b.n_params else b.expr(pt)
+            g = np.array(_numeric(value)).ravel()
             vals.append((_violation(g, b.lb, b.ub, b.limit).max() if g.size else 0.0, s))
         _record(out, b.family, vals, tol, b.name)
     # contact drift of extra contacts (metres; closure equality is a family too)
@@ -159,18 +179,55 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
             if drift > out.contact_drift:
                 out.contact_drift, out.contact_drift_at = drift, float(s)
             out.contact_drift_rotation = max(out.contact_drift_rotation, turn)
+    out.rest = rest_state(problem, sol)
+    # the hands holding a carried object keep their relative placement (the grasp closure)
+    for name in problem.setup.grasps:
+        grasp = robot.grasps[name]
+        for pt in points:
+            R, p = pt.frame_placement(grasp.frame_id)
+            Rg, pg = pt.frame_placement(grasp.object_frame_id)
+            out.object_drift = max(out.object_drift, float(np.linalg.norm(p - pg)))
+            out.object_drift_rotation = max(out.object_drift_rotation,
+                                            float(np.linalg.norm(pin.log3(Rg.T @ R))))
     if dyn_function is not None:
         res = 0.0
         u_max = robot.actuators.u_max
         for pt in points:
             scale = problem.setup.wrench_scale
             z = np.concatenate([pt.q, pt.q_s, pt.q_ss,
-                                *[pt.w[c] / scale for c in problem.setup.extra_contacts], [pt.T]])
+                                *[pt.w[c] / scale for c in problem.setup.wrench_names], [pt.T]])
             y = np.array(dyn_function(z)).ravel()
             res = max(res, float(np.max(np.abs(y[: robot.n_joints] - pt.tau_m) / u_max)))
         out.dynamics_residual = res
     out.energy = energy_terms(points, s_dense * sol.T, robot)
     out.criteria = criterion_values(problem, sol)
+    return out
+
+
+def rest_state(problem: MotionProblem, sol: Solution) -> dict:
+    """At the instants the motion is at rest ("start", "end"), per contact: the tangential force
+    over the normal force and the CoP's distance to the nearest sole edge over that axis'
+    half-extent (1: at the centre, 0: on the edge). Pinocchio numbers."""
+    motion = problem.config.get("motion") or {}
+    out = {}
+    for label, s, on in (("start", 0.0, motion.get("rest_start", True)), ("end", 1.0, motion.get("rest_end", True))):
+        if not on or not problem.setup.contacts or not problem.robot.floating_base:
+            continue
+        pt = PointNumeric(problem, sol, s * sol.T)
+        entry = {}
+        for c in problem.setup.contacts:
+            f = np.asarray(pt.wrench(c), float)
+            sole = problem.robot.contacts[c].sole
+            if f[2] <= 1e-9:
+                entry[c] = {"fz": float(f[2]), "tangential_ratio": None, "cop_margin": None}
+                continue
+            px, py = -(f[4] + sole.z_surf * f[0]) / f[2], (f[3] - sole.z_surf * f[1]) / f[2]
+            hx, hy = 0.5 * (sole.x_pos + sole.x_neg), 0.5 * (sole.y_pos + sole.y_neg)
+            margin = min((sole.x_pos - px) / hx, (px + sole.x_neg) / hx,
+                         (sole.y_pos - py) / hy, (py + sole.y_neg) / hy)
+            entry[c] = {"fz": float(f[2]), "tangential_ratio": float(np.hypot(f[0], f[1]) / f[2]),
+                        "cop_margin": float(margin)}
+        out[label] = entry
     return out
 
 
@@ -185,13 +242,15 @@ def _scalar(x) -> float:
     return float(np.asarray(_numeric(x), dtype=float).reshape(-1)[0])
 
 
-def _record(out: Verification, family: str, vals: list, tol: float, name: str):
+def _record(out: Verification, family: str, vals: list, tol: float, name: str, points=None):
+    """Worst violation of a term and where; `points` (default: where it exceeds tol) are where
+    refinement would add rows."""
     worst, at = max(vals, key=lambda vs: vs[0], default=(0.0, None))
     out.families[family] = max(out.families.get(family, 0.0), float(worst))
     if name not in out.terms or worst > out.terms[name]:
         out.terms[name] = float(worst)
         out.terms_at[name] = float(at) if at is not None and worst > 0 else None
-    bad = [s for v, s in vals if v > tol]
+    bad = [s for v, s in vals if v > tol] if points is None else list(points)
     if bad:
         out.worst_points.setdefault(family, []).extend(bad)
 

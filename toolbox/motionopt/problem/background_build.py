@@ -70,6 +70,7 @@ def run(codegen: Path) -> int:
     import fcntl
 
     from ..dynamics.codegen import _build
+    from ..cache import verify_cached
     from ..errors import UserError
 
     try:
@@ -96,7 +97,7 @@ def run(codegen: Path) -> int:
             source, meta_path, meta = todo[0]
             library = codegen / meta["library"]
             try:
-                if not library.is_file():
+                if not verify_cached(library):  # a damaged one is removed and built again
                     _build(library, source.read_text(encoding="utf-8"), meta["opt"], verbose=False)
                     built += 1
             except (UserError, OSError) as exc:

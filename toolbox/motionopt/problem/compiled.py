@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..atomic import write_text_atomic
-from ..cache import cache_dir, content_hash
+from ..cache import cache_dir, content_hash, verify_cached
 from ..dynamics.codegen import DEFAULT_OPT, _build, compiler_command
 from ..errors import UserError
 from ..phases import announce
@@ -115,7 +115,7 @@ def choose(stem: str, key, make, builder, *, optimized: Build = OPTIMIZED, mode:
     quick: the quick build only. `make` runs only when a source has to be generated."""
     mode = mode or compile_mode()
     best = library_path(stem, *key(optimized), opt=optimized.opt, stack=optimized.stack)
-    if best.is_file():
+    if verify_cached(best):  # a damaged library is removed, reported and built again
         return best, False
     if mode == "optimized":
         builder.append((best, generate(make(), optimized.stack), optimized.opt))
@@ -130,7 +130,7 @@ def choose(stem: str, key, make, builder, *, optimized: Build = OPTIMIZED, mode:
 
     queued = mode == "tiered" and queue_optimized(best, lambda: generate(functions(), optimized.stack),
                                                    optimized)
-    if not quick.is_file():
+    if not verify_cached(quick):
         builder.append((quick, generate(functions(), QUICK.stack), QUICK.opt))
     return quick, queued
 
@@ -240,6 +240,6 @@ def compile_with_jacobian(fun, opt: str = DEFAULT_OPT, *, extra=(), with_jacobia
     funs = [fun] + ([fun.jacobian()] if with_jacobian else []) + list(extra)
     source = generate(funs)
     path = library_path(fun.name(), source, opt=opt)
-    if not path.is_file():
+    if not verify_cached(path):
         _build(path, source, opt, verbose=False)
     return load(fun.name(), path), (lambda name: load(name, path))

@@ -166,6 +166,23 @@ class ExtraMass(Model):
     offset: Vec3 = (0.0, 0.0, 0.0)
 
 
+class CarriedObject(Model):
+    """A rigid object held by one or two hands: its weight and inertia act at its centre, and
+    with two hands their relative placement stays fixed (a closed chain through the object)."""
+
+    mass: Positive
+    hands: Annotated[tuple[Name, ...], Field(min_length=1, max_length=2)]
+    size: Optional[tuple[Positive, Positive, Positive]] = None     # box [m]: default inertia, plots, plant
+    inertia: Optional[tuple[NonNegative, NonNegative, NonNegative]] = None  # about its centre [kg m2]
+    position: Optional[Vec3] = None   # world centre at the initial posture; default: the hands' midpoint
+
+    @model_validator(mode="after")
+    def _check(self):
+        if len(set(self.hands)) != len(self.hands):
+            raise field_error(("hands",), "a hand is listed twice (expected one or two frames)")
+        return self
+
+
 # ---- sections -------------------------------------------------------------------------------
 
 
@@ -181,6 +198,7 @@ class Motion(Model):
     rest_end: Bool = True
     rest_order: Annotated[Int, Field(ge=1, le=2)] = 2   # 1: zero velocity; 2: zero velocity and acceleration
     extra_masses: tuple[ExtraMass, ...] = ()
+    object: Optional[CarriedObject] = None
     fixed_joints: Map(FixedValue) = Field(default_factory=lambda: FrozenDict())
     # how further contacts stay on the ground: "ik" computes the closing leg's joints in closed
     # form from the base (exact everywhere, no equality rows), "equality" adds closure equalities
@@ -407,10 +425,55 @@ class ComOverSupportConstraint(Constraint):
     type: Literal["com_over_support"]
 
 
+class SelfCollisionConstraint(Constraint):
+    """Distances between the robot's own bodies (hulls of its URDF collision shapes) >= margin."""
+
+    type: Literal["self_collision"]
+    margin: NonNegative = 0.005        # m
+    activation: NonNegative = 0.03     # m: pairs closer than margin + activation get rows
+    smoothing: Positive = 0.001        # m: soft minimum over support vertices (conservative)
+    curvature: Bool = True             # the rows' second derivatives in the Hessian (off: IPOPT stalls, docs/performance.md)
+
+
+class GroundClearanceConstraint(Constraint):
+    """The sole corners of swinging contacts stay above the ground between their placements."""
+
+    type: Literal["ground_clearance"]
+    contacts: Optional[tuple[Name, ...]] = None   # default: the robot's contacts not in motion.contacts
+    margin: NonNegative = 0.005        # m above the ground
+    ramp: Fraction = 0.2               # fraction of T over which the margin grows (cubically) from a placement
+
+
+class RestContactsConstraint(Constraint):
+    """At rest instants: small internal contact forces and a CoP margin for the stabilizer."""
+
+    type: Literal["rest_contacts"]
+    tangential_ratio: NonNegative = 0.1   # |f_t| <= ratio f_n at each contact (two or more contacts)
+    cop_margin: Annotated[float, Field(strict=True, ge=0, lt=1, allow_inf_nan=False)] = 0.2
+
+
+# Families every study gets unless it lists them (a user switches one off with enabled: false):
+# a motion a robot can execute does not collide with itself, does not drag a swinging foot
+# through the floor, and starts and ends in a stance a stabilizer can hold.
+DEFAULT_CONSTRAINTS = ("self_collision", "ground_clearance", "rest_contacts")
+
+
+def with_default_constraints(data):
+    """`data` (a raw study mapping) with the DEFAULT_CONSTRAINTS it does not list appended, so a
+    sweep can address them by name too (a copy: never the caller's)."""
+    if isinstance(data, dict) and isinstance(data.get("constraints", ()), (list, tuple)):
+        listed = {c.get("type") for c in data.get("constraints") or () if isinstance(c, dict)}
+        missing = [{"type": t} for t in DEFAULT_CONSTRAINTS if t not in listed]
+        if missing:
+            data = {**data, "constraints": list(data.get("constraints") or ()) + missing}
+    return data
+
+
 ConstraintSpec = Annotated[
     Union[JointLimitsConstraint, SpeedLimitsConstraint, VoltageLimitsConstraint,
           TorqueLimitsConstraint, ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
-          BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint],
+          BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint,
+          SelfCollisionConstraint, GroundClearanceConstraint, RestContactsConstraint],
     Field(discriminator="type"),
 ]
 
@@ -420,21 +483,33 @@ CRITERION_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
 CONSTRAINT_TYPES = {m.model_fields["type"].annotation.__args__[0]: m for m in
                     (JointLimitsConstraint, SpeedLimitsConstraint, VoltageLimitsConstraint,
                      TorqueLimitsConstraint, ContactStabilityConstraint, BodyPositionConstraint, HalfPlaneConstraint,
-                     BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint)}
+                     BodyVelocityConstraint, BodyOrientationConstraint, ComOverSupportConstraint,
+                     SelfCollisionConstraint, GroundClearanceConstraint, RestContactsConstraint)}
 
 # ---- solver, post-processing, outputs -------------------------------------------------------
+
+
+def _ipopt_options(options):
+    """Only the allow-listed IPOPT options (numbers, keywords: nothing naming a file or library)."""
+    from ..ipopt_options import check_option
+
+    for name, value in options.items():
+        problem = check_option(name, value)
+        if problem:
+            raise field_error((name,), problem)
+    return options
 
 
 class Solver(Model):
     hessian: Literal["exact", "gauss-newton", "limited-memory"] = "exact"
     tol: Positive = 1.0e-6
-    max_iter: Annotated[Int, Field(ge=0)] = 500
-    linear_solver: Name = "mumps"
+    max_iter: Annotated[Int, Field(ge=0, le=2**31 - 1)] = 500  # IPOPT's integer range
+    linear_solver: Literal["mumps", "spral", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso"] = "mumps"
     print_level: Annotated[Int, Field(ge=0, le=12)] = 0
     compile: Bool = True
     time_limit: Positive = 900.0
     warm_start: Name = "nearest"  # 'nearest' | 'none' | path to a finished run folder
-    options: Map(Scalar) = Field(default_factory=lambda: FrozenDict())
+    options: Annotated[Map(Scalar), AfterValidator(_ipopt_options)] = Field(default_factory=lambda: FrozenDict())
 
 
 class Post(Model):
@@ -442,7 +517,8 @@ class Post(Model):
     rate: Positive = 200.0
     retime_factor: Optional[Positive] = None
     # options of motionopt.post.post_process (docs/post.md), e.g. accel_limits, jerk_limits,
-    # transition_payload; names checked here, values by the post stage (they need the robot)
+    # transition_payload; names and values checked here (post/options.py), robot names with the
+    # robot (study/checks.py)
     checks: Map(Any) = Field(default_factory=lambda: FrozenDict())
 
     @model_validator(mode="after")
@@ -458,6 +534,10 @@ class Post(Model):
                 hint = get_close_matches(key, known, n=1)
                 raise field_error(("checks", key), "unknown post option" + (
                     f" (did you mean '{hint[0]}'?)" if hint else f" (known: {', '.join(known)})"))
+        from ..post.options import option_problems
+
+        for subpath, message in option_problems(self.checks)[:1]:  # values too, at load
+            raise field_error(("checks", *subpath), message)
         return self
 
 
@@ -554,11 +634,15 @@ class Sweep(Model):
 # ---- the study ------------------------------------------------------------------------------
 
 _FOLDER_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
+MAX_NAME_LENGTH = 100  # the store folder and export files (<name>.fmu, <name>_...) stay < 255 bytes
 
 
 def _folder_name(v: str) -> str:
+    if len(v) > MAX_NAME_LENGTH:
+        raise field_error((), f"{len(v)} characters (expected a folder name of at most "
+                          f"{MAX_NAME_LENGTH}: it names the result store and the export files)")
     if not _FOLDER_NAME.match(v):
-        raise field_error((), f"got '{v}' (expected a folder name: letters, digits, '_', '-' or '.', "
+        raise field_error((), f"got {v!r} (expected a folder name: letters, digits, '_', '-' or '.', "
                           "starting with a letter or digit)")
     return v
 
@@ -603,6 +687,11 @@ class StudyConfig(Model):
     dashboard: Dashboard = Dashboard()
     simulate: Simulate = Simulate()
     sweep: Optional[Sweep] = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_constraints(cls, data):
+        return with_default_constraints(data)
 
     @model_validator(mode="after")
     def _check(self):

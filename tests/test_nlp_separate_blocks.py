@@ -1,0 +1,132 @@
+"""Blocks with per-point constants (`Block.params`) and separate (kinematic) blocks in their own
+per-point Functions: the transcription's gradient, Jacobian and Hessian against casadi's AD of the
+NLP graph, the constants reaching each point, and refinement points of a separate block
+(interpreted SX, mini_biped)."""
+
+import dataclasses
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from motionopt.problem.build import build_problem
+from motionopt.problem.nlp import Transcription
+from motionopt.problem.terms import Block
+from optim_cases import hessians, perturbed_guess, study_config
+
+
+def _hand_rows(pt, pp):
+    """A kinematic row pair with constants: pp[0] * |p_hand - pp[1:4]|^2 and a product of two
+    joints (a coupling across chains)."""
+    fid = pt.robot.model.getFrameId("forearm")
+    p = pt.frame_placement(fid)[1]
+    return ca.vertcat(pp[0] * ca.sumsqr(p - pp[1:4]), pt.q[0] * pt.q[-1] + pp[4])
+
+
+def _params(s):
+    return np.array([1.0 + s, 0.1 * s, -0.2, 0.5 + s * s, 0.01 * s])
+
+
+@pytest.fixture(scope="module")
+def problem():
+    base = build_problem(study_config("mini_kick"))
+    extra = Block(name="hand_sep", family="test", expr=_hand_rows, lb=np.array([-np.inf, -1.0]),
+                  ub=np.array([1.0, 1.0]), limit=np.ones(2), labels=("dist", "prod"), n_params=5,
+                  params=_params, separate=True, key="hand_sep:1")
+    inline = dataclasses.replace(extra, name="hand_inline", separate=False, key="")
+    terms = dataclasses.replace(base.terms, blocks=list(base.terms.blocks) + [extra, inline])
+    return dataclasses.replace(base, terms=terms)
+
+
+@pytest.mark.parametrize("refined", [False, True])
+def test_derivatives_equal_casadi_ad(problem, refined):
+    extra = {"hand_sep": [0.041, 0.333, 0.777]} if refined else None
+    tr = Transcription(problem, np.linspace(0, 1, 13), hessian="exact", cache={}, extra_points=extra)
+    ref = ca.Function("ref", [tr.x, tr.p], [tr.f, ca.gradient(tr.f, tr.x), tr.g, ca.jacobian(tr.g, tr.x)])
+    x, p = perturbed_guess(problem, 0)
+    f0, grad0, g0, J0 = (np.array(v) for v in ref(x, p))
+    f1, grad1 = (np.array(v) for v in tr.grad_f_function()(x, p))
+    g1, J1 = (np.array(v) for v in tr.jac_g_function()(x, p))
+    assert f1 == pytest.approx(f0, rel=1e-13)
+    assert np.max(np.abs(grad1 - grad0)) <= 1e-12 * np.max(np.abs(grad0))
+    assert np.max(np.abs(g1 - g0)) <= 1e-12 * max(1.0, np.max(np.abs(g0)))
+    assert np.max(np.abs(J1 - J0)) <= 1e-12 * np.max(np.abs(J0))
+    lg = np.random.default_rng(2).normal(size=tr.g.numel())
+    H1, H0 = hessians(tr, x, p, 0.7, lg)
+    assert np.max(np.abs(H1 - H0)) <= 1e-11 * np.max(np.abs(H0))
+
+
+def test_separate_rows_equal_the_inline_rows_point_by_point(problem):
+    """The separate block and its inline twin give the same values at every constraint point,
+    each with the constants of its own s (what the dense check will evaluate numerically)."""
+    tr = Transcription(problem, np.linspace(0, 1, 13), cache={})
+    x, p = perturbed_guess(problem, 1)
+    g = np.array(ca.Function("g", [tr.x, tr.p], [tr.g])(x, p)).ravel()
+    keys = tr.row_keys()
+    by_key = dict(zip(keys, g))
+    sep = {(k[1], k[2]): v for k, v in by_key.items() if k[0] == "hand_sep"}
+    inl = {(k[1], k[2]): v for k, v in by_key.items() if k[0] == "hand_inline"}
+    assert len(sep) == 2 * 13 and sep.keys() == inl.keys()
+    for key in sep:
+        assert sep[key] == pytest.approx(inl[key], rel=1e-12, abs=1e-14)
+    # labelled rows: keys carry the labels, and the constants differ from point to point
+    assert {k[2] for k in keys if k[0] == "hand_sep"} == {"dist", "prod"}
+    prods = [sep[(s, "prod")] for s in sorted({s for s, _ in sep})]
+    assert np.ptp(prods) > 0
+
+
+def test_refinement_points_of_a_separate_block_add_only_its_rows(problem):
+    base = Transcription(problem, np.linspace(0, 1, 13), cache={})
+    tr = Transcription(problem, np.linspace(0, 1, 13), cache={},
+                       extra_points={"hand_sep": [0.041, 0.333]})
+    assert tr.g.numel() == base.g.numel() + 2 * 2
+    added = set(tr.row_keys()) - set(base.row_keys())
+    assert {k[0] for k in added} == {"hand_sep"} and {k[1] for k in added} == {0.041, 0.333}
+
+
+def test_closed_chain_curvature_is_exact_in_the_closed_joints():
+    """With a closing leg (double support, closed-form IK), a separate block's curvature is
+    Jc^T Hess_q(lam . g) Jc at the closed joints: casadi's full Hessian through the IK minus the
+    IK's own curvature sum_k (d g / d q_c,k . lam) Hess_z(q_c,k)."""
+    from motionopt.problem.point import PointSymbols
+
+    config = study_config("throw")  # Talos in double support: the left leg closes the chain
+    config["constraints"] = []
+    base = build_problem(config)
+    assert base.setup.closed_legs
+
+    def rows(pt, pp):  # the left knee's frame (moved by the closing leg) against a point
+        R, p = pt.frame_placement(pt.robot.model.getFrameId("leg_left_4_link"))
+        return ca.vertcat(ca.sumsqr(p - pp[0:3]), R[0, 2] * pp[3])
+
+    block = Block(name="shank", family="test", expr=rows, lb=np.array([-np.inf, -1.0]),
+                  ub=np.array([1.0, 1.0]), limit=np.ones(2), n_params=4,
+                  params=lambda s: np.array([0.1, 0.05, 0.2, 1.0 + s]), separate=True, key="shank:1")
+    problem = dataclasses.replace(base, terms=dataclasses.replace(base.terms, blocks=[block]))
+    tr = Transcription(problem, np.linspace(0, 1, 5), hessian="exact", cache={})
+    (grp,) = [g for g in tr.groups if g.separate]
+    fns = tr._fn("group", *grp.signature)
+    hess = next(f for name, f in fns.items() if name.endswith("_hess"))
+    pt = PointSymbols(problem.setup, split_dynamics=True)
+    pp, lam = ca.SX.sym("pp", 4), ca.SX.sym("lam", 2)
+    full = ca.Function("full", [pt.z, pp, lam], [ca.hessian(ca.dot(lam, rows(pt, pp)), pt.z)[0]])
+    open_pt = PointSymbols(dataclasses.replace(problem.setup, closed_legs=(), closed_arms=()))
+    grad_open = ca.Function("g", [open_pt.q, pp, lam],
+                            [ca.gradient(ca.dot(lam, rows(open_pt, pp)), open_pt.q)])
+    closed = ca.Function("qc", [pt.z], [pt.q])
+    hess_qc = [ca.Function(f"h{k}", [pt.z], [ca.hessian(pt.q[k], pt.z)[0]])
+               for k in problem.setup.driven_dofs]
+    x, p = perturbed_guess(problem, 4, T=0.9)
+    A, b, n_z, *_ = tr.point_map(grp.s[:1])
+    z = np.array(ca.mtimes(A, x) + b).ravel()
+    P = np.concatenate([p, [0.1, 0.05, 0.2, 1.0 + grp.s[0]]])
+    L = np.array([0.7, -1.3])
+    own = np.array(ca.densify(hess(z, P, L)))
+    # Hess_z(lam . g(q_c(z))) = Jc^T H_q Jc + sum_k (lam . dg/dq_c,k) Hess_z(q_c,k): the second
+    # sum is the closing leg's own curvature, which the separate Hessian leaves out
+    full_val = np.array(ca.densify(full(z, P[2:], L)))
+    gq = np.array(grad_open(np.array(closed(z)).ravel(), P[2:], L)).ravel()
+    ik = sum(gq[k] * np.array(ca.densify(h(z))) for k, h in zip(problem.setup.driven_dofs, hess_qc))
+    want = np.triu(full_val - ik)
+    assert np.max(np.abs(own - want)) <= 1e-9 * max(1.0, np.max(np.abs(want)))
+    assert np.max(np.abs(np.triu(full_val) - want)) > 1e-6 * np.max(np.abs(want))  # the IK term counts
