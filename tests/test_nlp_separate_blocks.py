@@ -12,7 +12,7 @@ import pytest
 from motionopt.problem.build import build_problem
 from motionopt.problem.nlp import Transcription
 from motionopt.problem.terms import Block
-from optim_cases import hessians, perturbed_guess, study_config
+from optim_cases import bent_lift_problem, hessians, perturbed_guess, study_config
 
 
 def _hand_rows(pt, pp):
@@ -84,23 +84,23 @@ def test_refinement_points_of_a_separate_block_add_only_its_rows(problem):
     assert {k[0] for k in added} == {"hand_sep"} and {k[1] for k in added} == {0.041, 0.333}
 
 
-def test_closed_chain_curvature_is_exact_in_the_closed_joints():
-    """With a closing leg (double support, closed-form IK), a separate block's curvature is
-    Jc^T Hess_q(lam . g) Jc at the closed joints: casadi's full Hessian through the IK minus the
-    IK's own curvature sum_k (d g / d q_c,k . lam) Hess_z(q_c,k)."""
+def test_closed_chain_curvature_is_exact():
+    """With closing chains (double support: the left leg by closed-form IK; a box held by both
+    hands: the right arm by the arm IK), a separate block's curvature is casadi's full Hessian
+    through the inverse kinematics, Jc^T Hess_q(lam . g) Jc + sum_k (lam . dg/dq_k) Hess_z(q_k)
+    (computed per point, not per row), and the IK's own curvature is not negligible."""
     from motionopt.problem.point import PointSymbols
 
-    config = study_config("throw")  # Talos in double support: the left leg closes the chain
-    config["constraints"] = []
-    base = build_problem(config)
-    assert base.setup.closed_legs
+    base = bent_lift_problem()  # Talos in double support, both hands on the box
+    assert base.setup.closed_legs and base.setup.closed_arms
 
-    def rows(pt, pp):  # the left knee's frame (moved by the closing leg) against a point
+    def rows(pt, pp):  # the left knee (closing leg) and the right wrist (closing arm) frames
         R, p = pt.frame_placement(pt.robot.model.getFrameId("leg_left_4_link"))
-        return ca.vertcat(ca.sumsqr(p - pp[0:3]), R[0, 2] * pp[3])
+        _, h = pt.frame_placement(pt.robot.model.getFrameId("arm_right_7_link"))
+        return ca.vertcat(ca.sumsqr(p - pp[0:3]), R[0, 2] * pp[3], ca.sumsqr(h - pp[0:3]) * pp[3])
 
-    block = Block(name="shank", family="test", expr=rows, lb=np.array([-np.inf, -1.0]),
-                  ub=np.array([1.0, 1.0]), limit=np.ones(2), n_params=4,
+    block = Block(name="shank", family="test", expr=rows, lb=np.array([-np.inf, -1.0, -1.0]),
+                  ub=np.ones(3), limit=np.ones(3), n_params=4,
                   params=lambda s: np.array([0.1, 0.05, 0.2, 1.0 + s]), separate=True, key="shank:1")
     problem = dataclasses.replace(base, terms=dataclasses.replace(base.terms, blocks=[block]))
     tr = Transcription(problem, np.linspace(0, 1, 5), hessian="exact", cache={})
@@ -108,25 +108,22 @@ def test_closed_chain_curvature_is_exact_in_the_closed_joints():
     fns = tr._fn("group", *grp.signature)
     hess = next(f for name, f in fns.items() if name.endswith("_hess"))
     pt = PointSymbols(problem.setup, split_dynamics=True)
-    pp, lam = ca.SX.sym("pp", 4), ca.SX.sym("lam", 2)
+    pp, lam = ca.SX.sym("pp", 4), ca.SX.sym("lam", 3)
     full = ca.Function("full", [pt.z, pp, lam], [ca.hessian(ca.dot(lam, rows(pt, pp)), pt.z)[0]])
     open_pt = PointSymbols(dataclasses.replace(problem.setup, closed_legs=(), closed_arms=()))
     grad_open = ca.Function("g", [open_pt.q, pp, lam],
                             [ca.gradient(ca.dot(lam, rows(open_pt, pp)), open_pt.q)])
     closed = ca.Function("qc", [pt.z], [pt.q])
-    hess_qc = [ca.Function(f"h{k}", [pt.z], [ca.hessian(pt.q[k], pt.z)[0]])
-               for k in problem.setup.driven_dofs]
-    x, p = perturbed_guess(problem, 4, T=0.9)
-    A, b, n_z, *_ = tr.point_map(grp.s[:1])
+    hess_q = ca.Function("hq", [pt.z, open_pt.q], [ca.hessian(ca.dot(open_pt.q, pt.q), pt.z)[0]])
+    x, p = perturbed_guess(problem, 4, T=1.2)
+    A, b, n_z, *_ = tr.point_map(grp.s[1:2])
     z = np.array(ca.mtimes(A, x) + b).ravel()
-    P = np.concatenate([p, [0.1, 0.05, 0.2, 1.0 + grp.s[0]]])
-    L = np.array([0.7, -1.3])
+    P = np.concatenate([p, [0.1, 0.05, 0.2, 1.0 + grp.s[1]]])
+    L = np.array([0.7, -1.3, 0.4])
     own = np.array(ca.densify(hess(z, P, L)))
-    # Hess_z(lam . g(q_c(z))) = Jc^T H_q Jc + sum_k (lam . dg/dq_c,k) Hess_z(q_c,k): the second
-    # sum is the closing leg's own curvature, which the separate Hessian leaves out
-    full_val = np.array(ca.densify(full(z, P[2:], L)))
-    gq = np.array(grad_open(np.array(closed(z)).ravel(), P[2:], L)).ravel()
-    ik = sum(gq[k] * np.array(ca.densify(h(z))) for k, h in zip(problem.setup.driven_dofs, hess_qc))
-    want = np.triu(full_val - ik)
+    want = np.triu(np.array(ca.densify(full(z, P[2:], L))))
     assert np.max(np.abs(own - want)) <= 1e-9 * max(1.0, np.max(np.abs(want)))
-    assert np.max(np.abs(np.triu(full_val) - want)) > 1e-6 * np.max(np.abs(want))  # the IK term counts
+    # the IK's own curvature, sum_k (lam . dg/dq_k) Hess_z(q_k), is a real part of it
+    gq = np.array(grad_open(np.array(closed(z)).ravel(), P[2:], L)).ravel()
+    ik = np.triu(np.array(ca.densify(hess_q(z, gq))))
+    assert np.max(np.abs(ik)) > 1e-3 * np.max(np.abs(want))

@@ -539,9 +539,12 @@ class Transcription:
         code stays small): mo_<tag> (z, p) -> g, mo_<tag>_jac (z, p) -> (g, d g / d z) and
         mo_<tag>_hess (z, p, lam) -> triu of the rows' curvature (an empty matrix when the block's
         `curvature` is off). With closed chains (`open_rows`: the rows as g(q_open)), the
-        curvature is Jc^T Hess_q(lam . g) Jc at the closed joints q_c(z), Jc = d q_c / d z: exact
-        in the closed joints, the closed form's own curvature left out (differentiating through
-        the legs' and arms' inverse kinematics twice makes the Lagrangian code ~6x larger)."""
+        curvature is Jc^T Hess_q(lam . g) Jc + Hess_z(v . q(z)) at v = grad_q(lam . g), Jc = d q
+        / d z: the rows' curvature in the joints, then the inverse kinematics' own curvature once
+        per point, not once per row (differentiating every row through the legs' and arms'
+        inverse kinematics twice made the code ~6x larger). Leaving the second term out (as
+        before) stalled the Talos lift: an inexact Hessian, IPOPT regularized every step and
+        crept (400 iterations unconverged; exact: 59)."""
         pt, g, p, lam = o["pt"], o["g"], o["p"], o["lam"]
         z = pt.z
         curvature = grp.blocks[0].curvature
@@ -554,10 +557,14 @@ class Transcription:
             H = ca.triu(ca.hessian(ca.dot(lam, g), z)[0])
         else:
             q_open, pp_open, g_open = open_rows
+            lag_open = ca.dot(lam, g_open)
             h_open = ca.Function("h_open", [q_open, pp_open, lam],
-                                 [ca.hessian(ca.dot(lam, g_open), q_open)[0]])
+                                 [ca.hessian(lag_open, q_open)[0], ca.gradient(lag_open, q_open)])
+            Hq, v = h_open(pt.q, p[2:], lam)
+            vs = ca.SX.sym("v", pt.q.numel())
+            ik_curv = ca.Function("ik_curv", [z, vs], [ca.hessian(ca.dot(vs, pt.q), z)[0]])
             Jc = ca.jacobian(pt.q, z)
-            H = ca.triu(ca.mtimes(Jc.T, ca.mtimes(h_open(pt.q, p[2:], lam), Jc)))
+            H = ca.triu(ca.mtimes(Jc.T, ca.mtimes(Hq, Jc)) + ik_curv(z, v))
         return [f, f.jacobian(),  # jac_<tag>: casadi's MX AD through the compiled code uses it
                 ca.Function(tag + "_jac", [z, p], [g, ca.jacobian(g, z)], ["z", "p"], ["g", "jac"],
                             {"cse": True}),
