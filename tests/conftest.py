@@ -1,5 +1,7 @@
 """Shared fixtures: the three packaged robots, loaded once per session (RobotModel is immutable)."""
 
+import os
+
 import pytest
 
 from motionopt.model import load_robot
@@ -7,6 +9,9 @@ from motionopt.model import load_robot
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "codegen: compiles C with the system compiler (one test)")
+    # no detached optimized builds after the tests' runs (they would compete with the tests for
+    # the cores; tests/test_compile_tiers.py starts one on purpose)
+    os.environ.setdefault("MOTIONOPT_BACKGROUND_BUILD", "0")
 
 
 @pytest.fixture(scope="session")
