@@ -133,12 +133,9 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
     stages = continuation(problem, s_con, solver=solver, cache=cache, x0=warm_x, progress=progress,
                           time_limit=time_limit, phases=phases)
     solves = [(o.iterations, o.solve_seconds) for o in stages]  # every IPOPT run, in order
-<<<<<<< HEAD
     queued = sum(o.timing.get("optimized_queued", 0) for o in stages)  # quick libraries in use
-=======
     if stages:
         problem = relinearize(problem, stages[-1])
->>>>>>> main
     x = stages[-1].x if stages else warm_x
     stage = stages[-1] if stages and stages[-1].converged else None
     refine = disc.get("refinement") or {}
@@ -311,10 +308,6 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
             "postures": posture_summaries,
             **ver.energy,
         }
-<<<<<<< HEAD
-        _downstream(problem, outcome, config, out_dir, summary, progress, phases)
-        _start_background_build(outcome, progress)
-=======
         geometry = _geometry_summary(outcome.problem, outcome.solution, ver, progress)
         summary["min_self_distance"] = geometry.get("min_self_distance")
         summary["self_distance"] = geometry.get("self_distance")
@@ -324,7 +317,7 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
         summary["notes"] = list(problem.terms.notes)
         summary["rest_contacts"] = ver.rest
         _downstream(outcome.problem, outcome, config, out_dir, summary, progress, phases)
->>>>>>> main
+        _start_background_build(outcome, progress)
         summary["phases"] = phases.rounded()
         summary["total_seconds"] = round(time.perf_counter() - t0, 3)
         write_text_atomic(out_dir / "result.json", json.dumps(summary, indent=2, default=float))
@@ -333,7 +326,6 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
         progress.close()
 
 
-<<<<<<< HEAD
 def _start_background_build(outcome, progress) -> None:
     """When this run used quick (-O0) libraries, start their optimized build in the background now
     that the run is done (problem.background_build; during the run it would share the cores)."""
@@ -347,7 +339,8 @@ def _start_background_build(outcome, progress) -> None:
     if pid is not None:
         announce(progress, "compile", f"optimized build of the compiled code started in the background "
                  f"(pid {pid}, nice 19, a few CPU minutes once per machine): later runs solve faster")
-=======
+
+
 def _geometry_summary(problem, sol, ver, progress) -> dict:
     """What the motion's geometry really is (1 kHz, coal and Pinocchio: geometry.report): the
     minimum self distance and ground clearance, and a carried object's grasp drift."""
@@ -371,7 +364,6 @@ def _geometry_summary(problem, sol, ver, progress) -> dict:
         announce(progress, "geometry", f"at {RATE:g} Hz (coal, Pinocchio): " + "; ".join(parts)
                  + f" [{time.perf_counter() - started:.1f} s]")
     return out
->>>>>>> main
 
 
 def _describe_build(config: dict) -> str:
