@@ -76,6 +76,14 @@ def _robot_checks(config, robot) -> list[tuple[tuple, str]]:
         joint(("motion", "fixed_joints", name), name)
     for i, mass in enumerate(m.extra_masses):
         frame(("motion", "extra_masses", i, "frame"), mass.frame)
+    if m.object is not None:
+        from ..errors import FieldError
+        from ..problem.build import check_object_hands
+
+        try:  # names first (with the robot's frames to suggest), then what the hands can hold
+            check_object_hands(robot, list(m.object.hands))
+        except FieldError as exc:
+            out.append((exc.path, exc.message))
     for i, term in enumerate(config.criteria):
         if getattr(term, "frame", None) is not None:
             frame(("criteria", i, "frame"), term.frame)
@@ -87,6 +95,11 @@ def _robot_checks(config, robot) -> list[tuple[tuple, str]]:
         if term.type == "joint_limits":
             for name in term.overrides:
                 joint(("constraints", i, "overrides", name), name)
+        if term.type == "ground_clearance":
+            for j, c in enumerate(term.contacts or ()):
+                if c not in contacts:
+                    out.append((("constraints", i, "contacts", j), f"unknown contact '{c}' for robot "
+                                f"'{robot.name}'" + suggest(c, contacts)))
     if config.post.checks:
         from ..post.options import robot_option_problems
 

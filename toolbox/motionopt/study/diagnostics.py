@@ -353,7 +353,7 @@ def problem_from_error(err: dict, root_type, data, *, top_keys_extra=()) -> tupl
             message = f"got {render(value)} ({message})"
         return path + tuple(ctx.get("subpath", ())), message
     if etype == "extra_forbidden":
-        bare = _split(parent)[0] if parent is not None else None
+        bare = _optional(_split(parent)[0]) if parent is not None else None  # an optional section too
         allowed = model_keys(bare) if _is_model(bare) else []
         if not path[:-1]:
             allowed += list(top_keys_extra)

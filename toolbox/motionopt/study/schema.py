@@ -111,6 +111,15 @@ def _is_number(v):
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+def _contacts_once(contacts) -> None:
+    """A contact named twice in a model's `contacts` list is an error at its second place."""
+    seen = set()
+    for i, c in enumerate(contacts or ()):
+        if c in seen:
+            raise field_error(("contacts", i), f"contact '{c}' is named twice")
+        seen.add(c)
+
+
 # ---- shared pieces --------------------------------------------------------------------------
 
 
@@ -166,20 +175,63 @@ class ExtraMass(Model):
     offset: Vec3 = (0.0, 0.0, 0.0)
 
 
+# Fixed bounds of a carried object (docs/studies.md, "Limits"): far beyond any object a robot
+# holds, near enough that its weight, inertia and lever arm stay well-scaled finite numbers (an
+# object of 1e300 kg overflows the dynamics instead of making the motion infeasible).
+OBJECT_MAX_MASS = 10_000.0     # kg
+OBJECT_MAX_SIZE = 10.0         # m per side
+OBJECT_MAX_INERTIA = 1.0e6     # kg m2 per principal moment
+OBJECT_MAX_POSITION = 100.0    # m from the world origin (where the support sole starts)
+
+ObjectMass = Annotated[float, Field(strict=True, gt=0, le=OBJECT_MAX_MASS, allow_inf_nan=False)]
+ObjectSide = Annotated[float, Field(strict=True, gt=0, le=OBJECT_MAX_SIZE, allow_inf_nan=False)]
+ObjectMoment = Annotated[float, Field(strict=True, ge=0, le=OBJECT_MAX_INERTIA, allow_inf_nan=False)]
+ObjectCoordinate = Annotated[float, Field(strict=True, ge=-OBJECT_MAX_POSITION, le=OBJECT_MAX_POSITION,
+                                          allow_inf_nan=False)]
+
+
+def _one_or_two(hands: tuple) -> tuple:
+    if len(hands) > 2:
+        raise field_error((), f"{len(hands)} hands (expected one or two frame names: the first "
+                          "carries the object, the second holds it)")
+    if len(set(hands)) != len(hands):
+        raise field_error((), "a hand is listed twice (expected one or two frames)")
+    return hands
+
+
 class CarriedObject(Model):
     """A rigid object held by one or two hands: its weight and inertia act at its centre, and
     with two hands their relative placement stays fixed (a closed chain through the object)."""
 
-    mass: Positive
-    hands: Annotated[tuple[Name, ...], Field(min_length=1, max_length=2)]
-    size: Optional[tuple[Positive, Positive, Positive]] = None     # box [m]: default inertia, plots, plant
-    inertia: Optional[tuple[NonNegative, NonNegative, NonNegative]] = None  # about its centre [kg m2]
-    position: Optional[Vec3] = None   # world centre at the initial posture; default: the hands' midpoint
+    mass: ObjectMass                                                   # kg
+    hands: Annotated[tuple[Name, ...], Field(min_length=1), AfterValidator(_one_or_two)]
+    size: Optional[tuple[ObjectSide, ObjectSide, ObjectSide]] = None  # box [m]: default inertia, plots, plant
+    inertia: Optional[tuple[ObjectMoment, ObjectMoment, ObjectMoment]] = None  # about its centre [kg m2]
+    # world centre at the initial posture [m]; default: the hands' midpoint
+    position: Optional[tuple[ObjectCoordinate, ObjectCoordinate, ObjectCoordinate]] = None
+
+    @field_validator("inertia", mode="before")
+    @classmethod
+    def _three_moments(cls, v):
+        if isinstance(v, (list, tuple)):
+            rows = [r for r in v if isinstance(r, (list, tuple))]
+            got = (f"a {len(v)} x {len(rows[0])} matrix" if v and len(rows) == len(v) else
+                   f"{len(v)} values" if len(v) != 3 else None)
+            if got:
+                raise field_error((), f"got {got} (expected the principal moments [Ixx, Iyy, Izz] "
+                                  "about the centre, world axes at the initial posture, each >= 0 "
+                                  "[kg m^2])")
+        return v
 
     @model_validator(mode="after")
     def _check(self):
-        if len(set(self.hands)) != len(self.hands):
-            raise field_error(("hands",), "a hand is listed twice (expected one or two frames)")
+        moments = self.inertia or ()
+        for i, value in enumerate(moments):  # a rigid body's principal moments: each <= the others' sum
+            others = sum(moments) - value
+            if value > others * (1 + 1e-9):
+                raise field_error(("inertia", i), f"{value:g} is more than the sum {others:g} of the "
+                                  "other two moments: no rigid body has these principal moments "
+                                  "(expected each moment <= the sum of the other two)")
         return self
 
 
@@ -207,11 +259,7 @@ class Motion(Model):
 
     @model_validator(mode="after")
     def _check(self):
-        seen = set()
-        for i, c in enumerate(self.contacts):
-            if c in seen:
-                raise field_error(("contacts", i), f"contact '{c}' is named twice")
-            seen.add(c)
+        _contacts_once(self.contacts)
         if self.duration_bounds is not None:
             lo, hi = self.duration_bounds
             if lo >= hi:
@@ -369,11 +417,7 @@ class ContactStabilityConstraint(Constraint):
 
     @model_validator(mode="after")
     def _check(self):
-        seen = set()
-        for i, c in enumerate(self.contacts or ()):
-            if c in seen:
-                raise field_error(("contacts", i), f"contact '{c}' is named twice")
-            seen.add(c)
+        _contacts_once(self.contacts)
         return self
 
 
@@ -425,13 +469,20 @@ class ComOverSupportConstraint(Constraint):
     type: Literal["com_over_support"]
 
 
+# a distance kept between bodies or above the ground [m]: a metre is more than any robot keeps
+# (a margin in millimetres, 5 for 0.005, would make every motion infeasible)
+Clearance = Annotated[float, Field(strict=True, ge=0, le=1, allow_inf_nan=False)]
+
+
 class SelfCollisionConstraint(Constraint):
     """Distances between the robot's own bodies (hulls of its URDF collision shapes) >= margin."""
 
     type: Literal["self_collision"]
-    margin: NonNegative = 0.005        # m
+    margin: Clearance = 0.005          # m
     activation: NonNegative = 0.03     # m: pairs closer than margin + activation get rows
-    smoothing: Positive = 0.001        # m: soft minimum over support vertices (conservative)
+    # m: soft minimum over support vertices, conservative by up to log(16) smoothing; below a
+    # micrometre its curvature (1 / smoothing) swamps the Hessian, above 5 cm it asks for 14 cm more
+    smoothing: Annotated[float, Field(strict=True, ge=1e-6, le=0.05, allow_inf_nan=False)] = 0.001
     curvature: Bool = True             # the rows' second derivatives in the Hessian (off: IPOPT stalls, docs/performance.md)
 
 
@@ -440,15 +491,20 @@ class GroundClearanceConstraint(Constraint):
 
     type: Literal["ground_clearance"]
     contacts: Optional[tuple[Name, ...]] = None   # default: the robot's contacts not in motion.contacts
-    margin: NonNegative = 0.005        # m above the ground
+    margin: Clearance = 0.005          # m above the ground
     ramp: Fraction = 0.2               # fraction of T over which the margin grows (cubically) from a placement
+
+    @model_validator(mode="after")
+    def _check(self):
+        _contacts_once(self.contacts)
+        return self
 
 
 class RestContactsConstraint(Constraint):
     """At rest instants: small internal contact forces and a CoP margin for the stabilizer."""
 
     type: Literal["rest_contacts"]
-    tangential_ratio: NonNegative = 0.1   # |f_t| <= ratio f_n at each contact (two or more contacts)
+    tangential_ratio: Fraction = 0.1   # |f_t| <= ratio f_n at each contact (two or more contacts)
     cop_margin: Annotated[float, Field(strict=True, ge=0, lt=1, allow_inf_nan=False)] = 0.2
 
 
@@ -458,15 +514,36 @@ class RestContactsConstraint(Constraint):
 DEFAULT_CONSTRAINTS = ("self_collision", "ground_clearance", "rest_contacts")
 
 
+def _listed_terms(data) -> list | None:
+    """The raw constraint mappings of a study mapping (others as {}), None if it has no list."""
+    if not isinstance(data, dict) or not isinstance(data.get("constraints", ()), (list, tuple)):
+        return None
+    return [c if isinstance(c, dict) else {} for c in data.get("constraints") or ()]
+
+
 def with_default_constraints(data):
     """`data` (a raw study mapping) with the DEFAULT_CONSTRAINTS it does not list appended, so a
     sweep can address them by name too (a copy: never the caller's)."""
-    if isinstance(data, dict) and isinstance(data.get("constraints", ()), (list, tuple)):
-        listed = {c.get("type") for c in data.get("constraints") or () if isinstance(c, dict)}
+    terms = _listed_terms(data)
+    if terms is not None:
+        listed = [c.get("type") for c in terms]  # raw values: a type may be a list (an error later)
         missing = [{"type": t} for t in DEFAULT_CONSTRAINTS if t not in listed]
         if missing:
             data = {**data, "constraints": list(data.get("constraints") or ()) + missing}
     return data
+
+
+def default_name_problem(data) -> None:
+    """A listed constraint named like a default family the study gets appended: the default would
+    clash with it under a name the file never wrote (field_error at the listed one's name)."""
+    terms = _listed_terms(data) or []
+    listed = [c.get("type") for c in terms]
+    for i, c in enumerate(terms):
+        name = c.get("name")
+        if isinstance(name, str) and name in DEFAULT_CONSTRAINTS and name not in listed:
+            raise field_error(("constraints", i, "name"), f"'{name}' is the name of a constraint every "
+                              f"study gets (expected another name, or list {{type: {name}}} to set "
+                              "its options)")
 
 
 ConstraintSpec = Annotated[
@@ -691,6 +768,7 @@ class StudyConfig(Model):
     @model_validator(mode="before")
     @classmethod
     def _default_constraints(cls, data):
+        default_name_problem(data)
         return with_default_constraints(data)
 
     @model_validator(mode="after")
@@ -716,6 +794,12 @@ class StudyConfig(Model):
                         raise field_error(("constraints", i, "contacts", j), f"contact '{c}' is not "
                                           f"in motion.contacts (expected one of: "
                                           f"{', '.join(self.motion.contacts)})")
+            if term.type == "ground_clearance":
+                for j, c in enumerate(term.contacts or ()):
+                    if c in self.motion.contacts:
+                        raise field_error(("constraints", i, "contacts", j), f"contact '{c}' is in "
+                                          "motion.contacts (on the ground throughout): "
+                                          "ground_clearance is for the contacts that swing")
         return self
 
     def resolved_dict(self) -> dict:
