@@ -237,6 +237,24 @@ def test_a_second_driver_on_the_same_store_is_refused(tmp_path):
             run_study(study, tmp_path / "out", runner=fake_runner, progress=False)
 
 
+def test_workers_beyond_the_points_run_as_many_as_points_and_a_huge_count_is_refused(tmp_path, monkeypatch):
+    from motionopt.limits import LIMITS
+    from motionopt.study.executor import default_workers
+
+    monkeypatch.delenv("MOTIONOPT_MAX_WORKERS_PER_CORE", raising=False)
+    study = load_study(_write_study(tmp_path, "sweep:\n  grid: {friction.c_r: [10, 100]}\n"))
+    cap = LIMITS["workers_per_core"].default * default_workers()
+    report = run_study(study, tmp_path / "out", runner=fake_runner, workers=cap, progress=False)
+    assert report.exit_code == 0 and report.executor == "2 local processes"
+    for kwargs in ({"workers": cap + 1}, {"dask_local": cap + 1}, {"workers": 0}):
+        with pytest.raises(UserError, match="point processes at once is more than the limit|must be >= 1"):
+            run_study(study, tmp_path / "refused", runner=fake_runner, progress=False, **kwargs)
+    assert not (tmp_path / "refused").exists()  # refused before the store is made
+    monkeypatch.setenv("MOTIONOPT_MAX_WORKERS_PER_CORE", str(LIMITS["workers_per_core"].default + 1))
+    report = run_study(study, tmp_path / "raised", runner=fake_runner, workers=cap + 1, progress=False)
+    assert report.exit_code == 0 and report.executor == "2 local processes"
+
+
 def test_missing_runner_is_a_user_error(tmp_path):
     study = load_study(_write_study(tmp_path, ""))
     with pytest.raises(UserError, match="runner 'no_such_module:run' is not available"):

@@ -59,6 +59,8 @@ LIMITS = {limit.name: limit for limit in (
     Limit("toppra_gridpoints", 100_000, "post.checks.toppra_gridpoints"),
     Limit("simulation_steps", 5_000_000, "plant steps of `simulate` (settle + longest duration + hold) / "
                                          "plant_step, and control steps at control_rate"),
+    Limit("workers_per_core", 8, "point processes `motionopt run` starts at once (--workers N, "
+                                 "--dask-local N), per core of the machine"),
 )}
 
 

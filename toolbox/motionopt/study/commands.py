@@ -73,9 +73,12 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .checks import check_linear_solvers, check_robot_names
+    from .executor import check_workers
     from .loader import load_study
     from .runner import DEFAULT_RUNNER, run_study
 
+    check_workers(args.workers, "--workers")  # before the study is read: a flag's mistake first
+    check_workers(args.dask_local, "--dask-local")
     study = load_study(args.study, max_points=_max_points(args))
     check_robot_names(study)
     check_linear_solvers(study)

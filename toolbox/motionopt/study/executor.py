@@ -81,6 +81,23 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def check_workers(n: int | None, flag: str = "--workers") -> None:
+    """UserError naming `flag` for a count of point processes below 1 or above the workers_per_core
+    limit times the cores: each is a solver of its own (memory, a share of a core), so a
+    mistyped --workers 1000 would swap the machine to a halt instead of running faster."""
+    from ..limits import LIMITS
+
+    if n is None:
+        return
+    if n < 1:
+        raise UserError(f"must be >= 1, got {n}", field=flag)
+    per, cores = LIMITS["workers_per_core"], default_workers()
+    if n > per.value() * cores:
+        raise UserError(f"{n} point processes at once is more than the limit of {per.value() * cores} "
+                        f"({per.value()} per core, {cores} core{'s' if cores != 1 else ''}; "
+                        f"{per.hint()})", field=flag)
+
+
 @contextmanager
 def open_pool(workers: int | None = None, scheduler: str | None = None, dask_local: int | None = None):
     """Yield a `Pool`: local supervising threads, an existing Dask cluster or a Dask LocalCluster."""
@@ -99,9 +116,8 @@ def open_pool(workers: int | None = None, scheduler: str | None = None, dask_loc
         finally:
             client.close()
         return
-    if dask_local:
-        if dask_local < 1:
-            raise UserError(f"--dask-local must be >= 1, got {dask_local}")
+    if dask_local is not None:
+        check_workers(dask_local, "--dask-local")
         from distributed import Client, LocalCluster
 
         cluster = LocalCluster(n_workers=dask_local, threads_per_worker=1, processes=True,
@@ -115,8 +131,7 @@ def open_pool(workers: int | None = None, scheduler: str | None = None, dask_loc
             cluster.close()
         return
     workers = default_workers() if workers is None else workers
-    if workers < 1:
-        raise UserError(f"--workers must be >= 1, got {workers}")
+    check_workers(workers, "--workers")
     executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="motionopt-point")
     try:
         yield Pool(executor, workers, f"{workers} local process{'es' if workers != 1 else ''}",

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..errors import UserError, storage_error
-from .executor import SHUTDOWN, execute_point, kill_all, open_pool
+from .executor import SHUTDOWN, check_workers, default_workers, execute_point, kill_all, open_pool
 from .loader import Point, Study
 from .progress import Progress
 from .store import FAILED_STATUSES, STATUSES, StudyStore
@@ -166,6 +166,8 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
               retry_failed: bool = False, only: str | None = None, progress: bool | Progress = True,
               stream=None) -> RunReport:
     """Solve the study's points (finished ones skipped) into `out` (default runs/<name>)."""
+    check_workers(workers, "--workers")  # a huge count is refused even with few points to run
+    check_workers(dask_local, "--dask-local")
     out = (Path(out) if out is not None else Path.cwd() / "runs" / study.name).resolve()
     spec, runner_name = runner_spec(runner)
     selected = [study.point(only)] if only else list(study.points)
@@ -193,12 +195,12 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
             report.seconds = time.monotonic() - t0
             return report
         SHUTDOWN.clear()
-        if workers is None and not (scheduler or dask_local):
+        if not (scheduler or dask_local):
             # no more point processes than points: a single point gets every core (threads of its
             # per-point evaluations, parallel compiles; `executor.point_env`)
-            from .executor import default_workers
-
-            workers = min(default_workers(), len(todo))
+            workers = min(default_workers() if workers is None else workers, len(todo))
+        elif dask_local:
+            dask_local = min(dask_local, len(todo))
         with open_pool(workers, scheduler, dask_local) as pool:
             report.executor = pool.description
             prog.capacity = pool.capacity
