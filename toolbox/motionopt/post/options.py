@@ -26,7 +26,7 @@ _NUMBERS = {
     "jerk_accel_time": (1e-3, 60.0),
     "jerk_time": (1e-3, 60.0),
 }
-_BOOLS = ("friction", "toppra", "time_optimal_check", "transitions")
+_BOOLS = ("friction", "toppra", "time_optimal_check", "transitions", "geometry")
 # every option a study may set has a value check here (tests/test_hostile_inputs.py holds new
 # PostOptions fields to that)
 CHECKED = frozenset(_NUMBERS) | frozenset(_BOOLS) | {
