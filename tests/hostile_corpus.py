@@ -84,7 +84,26 @@ def section(key: str, value: str) -> dict:
 
 
 VALIDATE = ("validate", "study.yaml")
+BUILD = ("validate", "study.yaml", "--build")  # the problem built too (no solve): what only it checks
 CHECK_BOT = ("check-model", "bot")
+RUN = "motionopt run: error: "
+
+# BASE on Talos in double support (same line numbers); `held` puts a motion.object on line 7
+TALOS = BASE.replace("robot: mini_biped", "robot: talos").replace("[right_foot]", "[right_foot, left_foot]") \
+    .replace("crouch", "half_sitting")
+DOUBLE = BASE.replace("[right_foot]", "[right_foot, left_foot]")  # mini_biped, both feet on the ground
+TALOS_HANDS = "[gripper_left_base_link, gripper_right_base_link]"
+
+
+def held(obj: str, base: str = BASE, extra: str = "") -> dict:
+    """A study whose motion carries `obj` (the flow mapping of motion.object, line 7)."""
+    posture = next(line for line in base.splitlines() if line.startswith("  initial_posture:"))
+    return {"study.yaml": edit(posture, f"{posture}\n  object: {obj}", base) + extra}
+
+
+def constrained(*terms: str, base: str = BASE) -> dict:
+    """A study with constraints [terms...] on line 9."""
+    return {"study.yaml": base + "constraints: [" + ", ".join(terms) + "]\n"}
 
 
 def bomb(levels: int = 9, width: int = 10, indent: str = "") -> str:
@@ -505,8 +524,183 @@ CASES: list[Case] = [
          V + "study.yaml:9: post.checks.others: got 'left_foot' (expected a list of contact names)"),
     Case("post.checks null", study("post: {checks: {toppra: null}}\n"), VALIDATE, 2,
          V + "study.yaml:9: post.checks.toppra: got null"),
+    Case("post.checks geometry 'no'", study("post: {checks: {geometry: 'no'}}\n"), VALIDATE, 2,
+         V + "study.yaml:9: post.checks.geometry: got 'no' (expected true or false)"),
     Case("post.checks bad value, run", study("post: {checks: {jerk_time: short}}\n"), ("run", "study.yaml"), 2,
          "motionopt run: error: study.yaml:9: post.checks.jerk_time: got 'short'"),
+
+    # ---- a carried object (motion.object) --------------------------------------------------------
+    Case("object mass 1e300", held("{mass: 1.0e+300, hands: [hand]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.mass: got 1e+300 (expected a number > 0 and <= 10000)"),
+    Case("object mass 1e6, built", held("{mass: 1000000.0, hands: [hand]}"), BUILD, 2,
+         V + "study.yaml:7: motion.object.mass: got 1000000.0 (expected a number > 0 and <= 10000)"),
+    Case("object mass zero", held("{mass: 0, hands: [hand]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.mass: got 0 (expected a number > 0 and <= 10000)"),
+    Case("object mass negative", held("{mass: -8, hands: [hand]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.mass: got -8 (expected a number > 0"),
+    Case("object mass NaN", held("{mass: .nan, hands: [hand]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.mass: got nan (expected a number > 0"),
+    Case("object mass infinite", held("{mass: .inf, hands: [hand]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.mass: got inf (expected a number > 0"),
+    Case("object mass a string", held("{mass: heavy, hands: [hand]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.mass: got 'heavy' (expected a number > 0"),
+    Case("object mass missing", held("{hands: [hand]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.mass: required field is missing (expected a number > 0"),
+    Case("object a list", held("[8.0, hand]"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object: got [8.0, 'hand'] (expected a mapping or null)"),
+    Case("object unknown key", held("{mass: 1.0, hands: [hand], colour: red}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.colour: unknown key 'colour' (expected one of: mass, hands, size, "
+         "inertia, position)"),
+    Case("object hand unknown", held("{mass: 1.0, hands: [hnd]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands[0]: unknown frame 'hnd' for robot 'mini_biped' (did you mean "
+         "'hand'?)"),
+    Case("object hand unknown, run", held("{mass: 1.0, hands: [hnd]}"), ("run", "study.yaml"), 2,
+         RUN + "study.yaml:7: motion.object.hands[0]: unknown frame 'hnd' for robot 'mini_biped'"),
+    Case("object three hands", held("{mass: 1.0, hands: [hand, forearm, upper_arm]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands: 3 hands (expected one or two frame names: the first carries "
+         "the object, the second holds it)"),
+    Case("object hand twice", held("{mass: 1.0, hands: [hand, hand]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands: a hand is listed twice (expected one or two frames)"),
+    Case("object hands a string", held("{mass: 1.0, hands: hand}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands: got 'hand' (expected a non-empty list of a non-empty string)"),
+    Case("object hands empty", held("{mass: 1.0, hands: []}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands: empty list"),
+    Case("object hand a number", held("{mass: 1.0, hands: [7]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands[0]: got 7 (expected a non-empty string)"),
+    Case("object held by the world", held("{mass: 1.0, hands: [universe]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands[0]: frame 'universe' is fixed to the world (expected a frame on "
+         "a body the robot moves)"),
+    Case("object second hand on a leg", held("{mass: 1.0, hands: [hand, left_sole]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands: the arm of 'left_sole' cannot close the grasp: frame 'left_sole' "
+         "hangs below 5 joints of the base; a closed-form arm needs 7"),
+    Case("object second hand on the first's body", held("{mass: 1.0, hands: [hand, forearm]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands: the arm of 'forearm' cannot close the grasp"),
+    Case("object with Talos' hands on mini_biped", held("{mass: 8.0, hands: " + TALOS_HANDS + "}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands[0]: unknown frame 'gripper_left_base_link' for robot 'mini_biped'"),
+    Case("object with mini_biped's hand on Talos", held("{mass: 8.0, hands: [hand]}", TALOS), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands[0]: unknown frame 'hand' for robot 'talos'"),
+    Case("object in both hands of one Talos arm", held("{mass: 8.0, hands: [gripper_left_base_link, "
+                                                         "arm_left_7_link]}", TALOS), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.hands: 'gripper_left_base_link' and 'arm_left_7_link' are on the same "
+         "arm (expected one hand per arm: the second arm follows from the first hand)"),
+    Case("object of the lift on Talos", held("{mass: 8.0, size: [0.3, 0.3, 0.3], hands: " + TALOS_HANDS + "}",
+                                             TALOS), VALIDATE, 0, ""),
+    Case("object in one hand, built", held("{mass: 0.5, size: [0.1, 0.1, 0.1], hands: [hand]}"), BUILD, 0, ""),
+    Case("object size of two values", held("{mass: 1.0, hands: [hand], size: [0.1, 0.2]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.size: got 2 items (expected [x, y, z] (3 numbers))"),
+    Case("object size negative", held("{mass: 1.0, hands: [hand], size: [0.1, -0.2, 0.3]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.size[1]: got -0.2 (expected a number > 0 and <= 10)"),
+    Case("object size 1e200, built", held("{mass: 1.0, hands: [hand], size: [1.0e+200, 1, 1]}"), BUILD, 2,
+         V + "study.yaml:7: motion.object.size[0]: got 1e+200 (expected a number > 0 and <= 10)"),
+    Case("object inertia a 3x3 matrix", held("{mass: 1.0, hands: [hand], inertia: [[1, 0, 0], [0, 1, 0], "
+                                             "[0, 0, 1]]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.inertia: got a 3 x 3 matrix (expected the principal moments [Ixx, Iyy, "
+         "Izz] about the centre"),
+    Case("object inertia of two values", held("{mass: 1.0, hands: [hand], inertia: [1, 1]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.inertia: got 2 values (expected the principal moments"),
+    Case("object inertia negative", held("{mass: 1.0, hands: [hand], inertia: [0.1, -0.1, 0.1]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.inertia[1]: got -0.1 (expected a number in [0, 1e+06])"),
+    Case("object inertia of no rigid body", held("{mass: 1.0, hands: [hand], inertia: [0.1, 0.1, 0.5]}"),
+         VALIDATE, 2, V + "study.yaml:7: motion.object.inertia[2]: 0.5 is more than the sum 0.2 of the other two "
+         "moments: no rigid body has these principal moments"),
+    Case("object inertia 1e300", held("{mass: 1.0, hands: [hand], inertia: [1.0e+300, 1.0e+300, 1.0e+300]}"),
+         VALIDATE, 2, V + "study.yaml:7: motion.object.inertia[0]: got 1e+300"),
+    Case("object position of two values", held("{mass: 1.0, hands: [hand], position: [0.3, 0.0]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.position: got 2 items (expected [x, y, z] (3 numbers))"),
+    Case("object position 1e300", held("{mass: 1.0, hands: [hand], position: [1.0e+300, 0, 0]}"), VALIDATE, 2,
+         V + "study.yaml:7: motion.object.position[0]: got 1e+300 (expected a number in [-100, 100])"),
+    Case("object position far from the hand, built", held("{mass: 1.0, hands: [hand], position: [60, 0, 0.5]}"),
+         BUILD, 2, V + "study.yaml:7: motion.object.position: the centre is 60 m from hand 'hand' at the initial "
+         "posture (expected world coordinates [m] within 1 m of the hands; a larger object: give its size)"),
+    Case("object mass swept to nothing", held("{mass: 1.0, hands: [hand]}",
+                                              extra="sweep: {grid: {motion.object.mass: [1.0, 0.0]}}\n"), VALIDATE, 2,
+         V + "study.yaml:10: motion.object.mass: got 0.0 (expected a number > 0 and <= 10000) (sweep point 2: "
+         "motion.object.mass=0.0)"),
+
+    # ---- the default constraint families -------------------------------------------------------
+    Case("self_collision margin negative", constrained("{type: self_collision, margin: -0.01}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].margin: got -0.01 (expected a number in [0, 1])"),
+    Case("self_collision margin in millimetres", constrained("{type: self_collision, margin: 5}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].margin: got 5 (expected a number in [0, 1])"),
+    Case("self_collision margin 1e300", constrained("{type: self_collision, margin: 1.0e+300}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].margin: got 1e+300 (expected a number in [0, 1])"),
+    Case("self_collision margin NaN", constrained("{type: self_collision, margin: .nan}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].margin: got nan"),
+    Case("self_collision activation infinite", constrained("{type: self_collision, activation: .inf}"),
+         VALIDATE, 2, V + "study.yaml:9: constraints[0].activation: got inf (expected a number >= 0)"),
+    Case("self_collision smoothing zero", constrained("{type: self_collision, smoothing: 0}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].smoothing: got 0 (expected a number in [1e-06, 0.05])"),
+    Case("self_collision smoothing 1e300", constrained("{type: self_collision, smoothing: 1.0e+300}"), VALIDATE,
+         2, V + "study.yaml:9: constraints[0].smoothing: got 1e+300 (expected a number in [1e-06, 0.05])"),
+    Case("self_collision curvature 'yes'", constrained("{type: self_collision, curvature: 'yes'}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].curvature: got 'yes' (expected true or false)"),
+    Case("self_collision unknown option", constrained("{type: self_collision, margn: 0.01}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].margn: unknown key 'margn' (did you mean 'margin'?)"),
+    Case("self_collision pairs option", constrained("{type: self_collision, pairs: [[hand, torso]]}"), VALIDATE,
+         2, V + "study.yaml:9: constraints[0].pairs: unknown key 'pairs' (expected one of: name, enabled, type, "
+         "margin, activation, smoothing, curvature)"),
+    Case("self_collision margin swept negative", study("sweep: {grid: {constraints.self_collision.margin: "
+                                                       "[0.01, -1]}}\n"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].margin: got -1 (expected a number in [0, 1]) (sweep point 2: "
+         "constraints.self_collision.margin=-1)"),
+    Case("a default family's name taken", constrained("{type: joint_limits, name: self_collision}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].name: 'self_collision' is the name of a constraint every study gets "
+         "(expected another name, or list {type: self_collision} to set its options)"),
+    Case("constraint type a list", constrained("{type: [ground_clearance]}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].type: unknown constraint type"),
+    Case("constraint type a mapping", constrained("{type: {rest_contacts: 1}}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].type: unknown constraint type"),
+    Case("ground_clearance contact unknown", constrained("{type: ground_clearance, contacts: [left_fot]}"),
+         VALIDATE, 2, V + "study.yaml:9: constraints[0].contacts[0]: unknown contact 'left_fot' for robot "
+         "'mini_biped' (did you mean 'left_foot'?)"),
+    Case("ground_clearance of the support", constrained("{type: ground_clearance, contacts: [right_foot]}"),
+         VALIDATE, 2, V + "study.yaml:9: constraints[0].contacts[0]: contact 'right_foot' is in motion.contacts "
+         "(on the ground throughout): ground_clearance is for the contacts that swing"),
+    Case("ground_clearance without a swinging contact",
+         constrained("{type: ground_clearance, contacts: [left_foot]}", base=DOUBLE), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].contacts[0]: contact 'left_foot' is in motion.contacts"),
+    Case("ground_clearance by default without a swinging contact, built", {"study.yaml": DOUBLE}, BUILD, 0, ""),
+    Case("ground_clearance contact twice", constrained("{type: ground_clearance, contacts: [left_foot, "
+                                                       "left_foot]}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].contacts[1]: contact 'left_foot' is named twice"),
+    Case("ground_clearance contacts a string", constrained("{type: ground_clearance, contacts: left_foot}"),
+         VALIDATE, 2, V + "study.yaml:9: constraints[0].contacts: got 'left_foot' (expected a list"),
+    Case("ground_clearance margin 1000", constrained("{type: ground_clearance, margin: 1000.0}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].margin: got 1000.0 (expected a number in [0, 1])"),
+    Case("ground_clearance ramp 2", constrained("{type: ground_clearance, ramp: 2}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].ramp: got 2 (expected a number in [0, 1])"),
+    Case("ground_clearance on Talos' support", constrained("{type: ground_clearance, contacts: [left_foot]}",
+                                                           base=TALOS), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].contacts[0]: contact 'left_foot' is in motion.contacts"),
+    Case("rest_contacts tangential_ratio 2", constrained("{type: rest_contacts, tangential_ratio: 2}"), VALIDATE,
+         2, V + "study.yaml:9: constraints[0].tangential_ratio: got 2 (expected a number in [0, 1])"),
+    Case("rest_contacts tangential_ratio negative", constrained("{type: rest_contacts, tangential_ratio: -0.1}"),
+         VALIDATE, 2, V + "study.yaml:9: constraints[0].tangential_ratio: got -0.1 (expected a number in [0, 1])"),
+    Case("rest_contacts cop_margin 1", constrained("{type: rest_contacts, cop_margin: 1}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].cop_margin: got 1 (expected a number >= 0 and < 1)"),
+    Case("rest_contacts cop_margin NaN", constrained("{type: rest_contacts, cop_margin: .nan}"), VALIDATE, 2,
+         V + "study.yaml:9: constraints[0].cop_margin: got nan"),
+    Case("rest_contacts contacts option", constrained("{type: rest_contacts, contacts: [right_foot]}"), VALIDATE,
+         2, V + "study.yaml:9: constraints[0].contacts: unknown key 'contacts' (expected one of: name, enabled, "
+         "type, tangential_ratio, cop_margin)"),
+    Case("rest_contacts without a rest, built",
+         {"study.yaml": edit("initial_posture: crouch", "initial_posture: crouch\n  rest_start: false\n"
+                             "  rest_end: false") + "constraints: [{type: rest_contacts}]\n"}, BUILD, 0, ""),
+
+    # ---- how many point processes --------------------------------------------------------------
+    Case("--workers 1000000", study(), ("run", "study.yaml", "--workers", "1000000"), 2,
+         RUN + "--workers: 1000000 point processes at once is more than the limit of "),
+    Case("--workers 0", study(), ("run", "study.yaml", "--workers", "0"), 2,
+         RUN + "--workers: must be >= 1, got 0"),
+    Case("--workers 1000000 before the study is read", {}, ("run", "study.yaml", "--workers", "1000000"), 2,
+         RUN + "--workers: 1000000 point processes at once"),
+    Case("--dask-local 1000000", study(), ("run", "study.yaml", "--dask-local", "1000000"), 2,
+         RUN + "--dask-local: 1000000 point processes at once is more than the limit of "),
+    Case("--dask-local 0", study(), ("run", "study.yaml", "--dask-local", "0"), 2,
+         RUN + "--dask-local: must be >= 1, got 0"),
+    Case("workers limit not a number", study(), ("run", "study.yaml", "--workers", "2"), 2,
+         RUN + "MOTIONOPT_MAX_WORKERS_PER_CORE: expected a positive integer, got 'lots'",
+         env={"MOTIONOPT_MAX_WORKERS_PER_CORE": "lots"}),
 
     # ---- robot files --------------------------------------------------------------------------
     Case("robot.yaml name a list", bot("name: mini_biped", "name: [mini_biped]"), CHECK_BOT, 2,
