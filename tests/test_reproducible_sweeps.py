@@ -24,6 +24,7 @@ motion:
   duration: 0.8
   contacts: [right_foot]
   initial_posture: crouch
+  free_initial: true   # the crouch is a two-foot posture: on one foot the start is optimized
   final_posture: initial
 discretization: {coefficients: 7, integration_points: 21, constraint_points: 7, refinement: {enabled: false}}
 friction: {enabled: false}

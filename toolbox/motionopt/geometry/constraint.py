@@ -42,12 +42,24 @@ class Linearization:
     robot: object
     configuration: object          # s -> full Pinocchio configuration
     samples: int = 41              # points along s where the active set is screened
+    previous: "Linearization | None" = None  # the trajectory linearized about before this one
     _witness: dict = field(default_factory=dict)
 
     def witnesses(self, cm: CollisionModel, s: float, pairs) -> dict:
+        """Pair -> Witness at s. A pair that penetrates here keeps the plane of the latest earlier
+        linearization where it was farther apart: a solve that ran an arm through a thigh
+        before the pair was active would otherwise get the penetration's normal, which may push
+        the arm on through (measured on the box lift: the wrists 17 cm inside the thighs after
+        the first stage, then the next stage diverged)."""
         key = (round(float(s), 9), tuple(pairs))
         if key not in self._witness:
-            self._witness[key] = body_witnesses(cm, self.robot, self.configuration(s), pairs)
+            found = body_witnesses(cm, self.robot, self.configuration(s), pairs)
+            if self.previous is not None:
+                deep = [p for p, w in found.items() if w.distance < 0]
+                if deep:
+                    before = self.previous.witnesses(cm, s, deep)
+                    found.update({p: before[p] for p in deep if before[p].distance > found[p].distance})
+            self._witness[key] = found
         return self._witness[key]
 
     def min_distances(self, cm: CollisionModel) -> dict:
@@ -146,10 +158,7 @@ def collision_block(spec: dict, ctx, path, linearization: Linearization | None =
         active = []
     frames = {k: int(robot.model.getFrameId(b.joint)) for k, b in enumerate(cm.bodies)}
     labels = tuple(cm.pair_name(p) for p in active)
-
-    def params(s):
-        w = lin.witnesses(cm, s, active)
-        return np.concatenate([pair_params(cm, w[p], p) for p in active]) if active else np.zeros(0)
+    params = PairConstants(cm, lin, tuple(active))
 
     def expr(pt, pp):
         return pair_gaps(pt, cm, active, frames, pp, beta)
@@ -164,6 +173,22 @@ def collision_block(spec: dict, ctx, path, linearization: Linearization | None =
                   key=content_hash(robot.name, *labels, f"{beta:.6g}", str(spec.get("curvature", True)),
                                    length=12))
     return block if active else None
+
+
+@dataclass
+class PairConstants:
+    """A collision block's `params(s)`: the active pairs' constants at s from `linearization`
+    (kept, so the next relinearization can fall back on it)."""
+
+    cm: CollisionModel
+    linearization: Linearization
+    active: tuple
+
+    def __call__(self, s) -> np.ndarray:
+        if not self.active:
+            return np.zeros(0)
+        w = self.linearization.witnesses(self.cm, s, self.active)
+        return np.concatenate([pair_params(self.cm, w[p], p) for p in self.active])
 
 
 def default_linearization(ctx) -> Linearization:
@@ -193,7 +218,7 @@ def support_configuration(robot, setup, qj) -> np.ndarray:
     return q
 
 
-def solution_linearization(problem, sol) -> Linearization:
+def solution_linearization(problem, sol, previous: Linearization | None = None) -> Linearization:
     """The trajectory of a solution (joints by spline, base from the support, legs closed)."""
     robot, setup = problem.robot, problem.setup
 
@@ -201,7 +226,7 @@ def solution_linearization(problem, sol) -> Linearization:
         q, _, _ = sol.joints(np.array([float(s) * sol.T]))
         return support_configuration(robot, setup, q[0])
 
-    return Linearization(robot, configuration)
+    return Linearization(robot, configuration, previous=previous)
 
 
 class _Context:
@@ -222,13 +247,14 @@ def relinearized(problem, sol, forced=()):
              if c.get("type") == "self_collision" and c.get("enabled", True)]
     if not specs:
         return problem
-    lin = solution_linearization(problem, sol)
     ctx = _Context(problem)
     blocks = list(problem.terms.blocks)
     for k, spec in specs:
         name = spec.get("name") or "self_collision"
         old = [i for i, b in enumerate(blocks) if b.name == name]
         keep = tuple(blocks[old[0]].labels) if old else ()
+        before = getattr(blocks[old[0]].params, "linearization", None) if old else None
+        lin = solution_linearization(problem, sol, previous=before or default_linearization(ctx))
         new = collision_block(spec, ctx, ("constraints", k), lin, tuple(forced) + keep)
         if old:
             if new is None:

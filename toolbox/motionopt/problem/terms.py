@@ -529,17 +529,24 @@ def _rest_contacts(spec, ctx, path, terms):
     ratio = float(spec.get("tangential_ratio", 0.1))
     frac = float(spec.get("cop_margin", 0.2))
     weight = ctx.robot.total_mass * 9.81
+    shared = len(contacts) > 1
+    margins = {s: frac for s in instants}
+    if not shared:  # one contact at rest in a given posture: its CoP is the CoM's, not a choice
+        for s in instants:
+            margins[s] = _fixed_rest_margin(spec, ctx, contacts[0], s, frac, terms)
     for cname in contacts:
         sole = ctx.robot.contacts[cname].sole
         hx, hy = 0.5 * (sole.x_pos + sole.x_neg), 0.5 * (sole.y_pos + sole.y_neg)
-        edges = (sole.x_pos - frac * hx, sole.x_neg - frac * hx, sole.y_pos - frac * hy,
-                 sole.y_neg - frac * hy)
-        shared = len(contacts) > 1
 
-        def rows(pt, c=cname, z=sole.z_surf, edges=edges, shared=shared):
+        def edges_at(s, sole=sole, hx=hx, hy=hy):
+            m = margins[min(margins, key=lambda t: abs(t - s))]
+            return np.array([sole.x_pos - m * hx, sole.x_neg - m * hx, sole.y_pos - m * hy,
+                             sole.y_neg - m * hy])
+
+        def rows(pt, pp, c=cname, z=sole.z_surf, shared=shared):
             f = pt.wrench(c)
             fx, fy, fz, mx, my = f[0], f[1], f[2], f[3], f[4]
-            x_pos, x_neg, y_pos, y_neg = edges
+            x_pos, x_neg, y_pos, y_neg = pp[0], pp[1], pp[2], pp[3]
             out = [-(my + z * fx) - x_pos * fz, (my + z * fx) - x_neg * fz,
                    (mx - z * fy) - y_pos * fz, -(mx - z * fy) - y_neg * fz]
             if shared:
@@ -550,7 +557,45 @@ def _rest_contacts(spec, ctx, path, terms):
         labels = ("cop_x_pos", "cop_x_neg", "cop_y_pos", "cop_y_neg") + (("tangential",) if shared else ())
         limit = np.array([weight * 0.1] * 4 + ([weight] if shared else []))
         terms.blocks.append(Block(f"{_name(spec)}:{cname}", "rest_contacts", rows, np.full(n, -INF),
-                                  np.zeros(n), limit, at=tuple(instants), labels=labels))
+                                  np.zeros(n), limit, at=tuple(instants), labels=labels,
+                                  n_params=4, params=edges_at))
+
+
+def _fixed_rest_margin(spec, ctx, cname: str, s: float, frac: float, terms) -> float:
+    """The CoP margin asked at rest instant s on the only contact: `frac`, unless the posture there
+    is given (not free) and its static CoP (the CoM's projection along the sole's normal) has less
+    room; then that room (what the posture allows), with a note: no motion can move the CoP of a
+    robot standing still on one foot in a fixed posture, so asking more is infeasible by
+    construction, not by the optimizer's fault."""
+    import pinocchio as pin
+
+    motion = ctx.config.get("motion") or {}
+    if (s == 0.0 and motion.get("free_initial")) or (s == 1.0 and motion.get("final_posture") == "free"):
+        return frac
+    q = ctx.initial_q if s == 0.0 else ctx.final_q
+    model, data = ctx.robot.model, ctx.robot.model.createData()
+    com = pin.centerOfMass(model, data, q)
+    pin.framesForwardKinematics(model, data, q)
+    contact = ctx.robot.contacts[cname]
+    local = data.oMf[contact.frame_id].actInv(com)
+    sole = contact.sole
+    hx, hy = 0.5 * (sole.x_pos + sole.x_neg), 0.5 * (sole.y_pos + sole.y_neg)
+    room = min((sole.x_pos - local[0]) / hx, (local[0] + sole.x_neg) / hx,
+               (sole.y_pos - local[1]) / hy, (local[1] + sole.y_neg) / hy)
+    if room >= frac:
+        return frac
+    relaxed = max(0.0, room - 0.01)
+    which = "initial" if s == 0.0 else "final"
+    if room < 0:
+        terms.notes.append(f"{_name(spec)}: the {which} posture cannot stand still on '{cname}' "
+                           f"alone: its CoM projects outside the sole ({-room:.0%} of the half-size "
+                           f"beyond the edge); the problem is infeasible as posed (a posture that "
+                           f"stands on it, or free_initial: true, lets the optimizer choose)")
+        return 0.0
+    terms.notes.append(f"{_name(spec)}: the {which} posture stands on '{cname}' alone with its CoP "
+                       f"{room:.0%} of the sole's half-size from the edge (cop_margin {frac:.0%}): "
+                       f"the margin at t/T={s:g} is {relaxed:.0%}, what the posture allows")
+    return relaxed
 
 
 def closure_blocks(ctx, terms: Terms):
