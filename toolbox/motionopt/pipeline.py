@@ -154,6 +154,18 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
                            if previous is not None else stage)
         solves.append((out.iterations, out.solve_seconds))
         queued += out.timing.get("optimized_queued", 0)
+        if previous is None and stage is not None and not out.converged and out.status != "timeout":
+            # warm multipliers at a small barrier parameter are a fragile start: measured on
+            # mini_kick, a 1e-13 change of the stage's x turned the warm c_r=100 solve from
+            # converged into infeasible or 500 iterations; from the x alone it converges
+            announce(progress or sys.stderr, "solve", f"warm from the last stage the solve ended "
+                     f"{out.status}; again from that stage's x alone")
+            out = _timed_solve(phases, problem, s_con, x0=x, options=solver, cache=cache,
+                               progress=progress, time_limit=_remaining(time_limit, started),
+                               label=f"[c_r={problem.setup.c_r:g}, from x] ",
+                               extra_points=extra or None)
+            solves.append((out.iterations, out.solve_seconds))
+            queued += out.timing.get("optimized_queued", 0)
         if previous is not None and not out.converged:
             # a refinement round that fails keeps the last converged solution and its check
             announce(progress or sys.stderr, "refinement",
