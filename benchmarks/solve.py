@@ -44,6 +44,11 @@ Variants (names for --variants):
                off
   <variant>@a+b  the variant with the friction continuation [a, b] instead of the study's
                (e.g. exact@10+30; exact@none is direct)
+  <variant>#key=n  the variant with discretization.<key> = n (e.g. exact#coefficients=25,
+               exact#constraint_points=25)
+  --scaling    on the first study: exact with coefficients 9, 15, 25, 40, then with constraint
+               points 7, 13, 21, 31, 61; prints solve time and iterations against the size and
+               the fitted exponent of time ~ size^k (least squares in log-log)
   fd           baseline: IPOPT's finite-difference Jacobian and gradient (of the compiled f, g)
                with the limited-memory Hessian
 
@@ -142,6 +147,7 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     spec = variant_spec(variant)
     config = study_config(study)
     config["motion"].update(spec.get("motion", {}))
+    config["discretization"].update(spec.get("discretization", {}))
     for c in config["constraints"]:
         if c["type"] in spec.get("disable", ()):
             c["enabled"] = False
@@ -227,10 +233,16 @@ def _record(study, variant, problem, out, out2, runs, build, threads, first, wal
 def variant_spec(name: str) -> dict:
     """VARIANTS[name], or for 'base@a+b' (e.g. exact@10+30, exact@none) the base variant with the
     friction continuation schedule [a, b] (none: []) instead of the study's."""
+    name, _, size = name.partition("#")
     base, _, schedule = name.partition("@")
     if base not in VARIANTS:
         raise KeyError(base)
     spec = dict(VARIANTS[base])
+    if size:
+        key, _, value = size.partition("=")
+        if key not in ("coefficients", "constraint_points", "integration_points"):
+            raise ValueError(key)
+        spec["discretization"] = {key: int(value)}
     if schedule:
         spec["continuation"] = ([] if schedule == "none"
                                 else [float(v) for v in schedule.split("+")])
@@ -295,6 +307,38 @@ HEADER = ("  variant    status          iters   reg   criterion  solve[s]  f,g[s
           "ipopt[s] sys[s] ms/iter sym[s] comp[s]  fd/this this/1st")
 
 
+SCALING = {"coefficients": (9, 15, 25, 40), "constraint_points": (7, 13, 21, 31, 61)}
+
+
+def scaling(study: str, args) -> int:
+    """How the exact solve's cost grows with the problem: one run per size (the others at the
+    study's values), the fitted exponent k of time ~ n^k and iterations ~ n^k."""
+    import numpy as np
+
+    print(machine_facts("casadi", compiler=True))
+    print(f"{study}: exact Hessian, compiled, the study's friction continuation; one size changed at a time")
+    for key, sizes in SCALING.items():
+        print(f"\n  {key:>17} | variables | rows | status | iterations | solve [s] | per iteration [ms] | load")
+        rows = []
+        for n in sizes:
+            load = os.getloadavg()[0]
+            rec = _spawn(study, f"exact#{key}={n}", args)
+            if "solve" not in rec:
+                print(f"  {n:>17} | failed: {rec.get('error', rec)}")
+                continue
+            rows.append((n, rec["solve"], rec["iterations"]))
+            print(f"  {n:>17} | {rec['n_x']:>9} | {rec['n_g']:>4} | {rec['status']} | "
+                  f"{rec['iterations']:>10} | {rec['solve']:>9.2f} | "
+                  f"{1000 * rec['solve'] / max(rec['iterations'], 1):>18.1f} | {load:.1f}", flush=True)
+        if len(rows) >= 2:
+            n, t, it = (np.log(np.array(v, float)) for v in zip(*rows))
+            kt, ki = np.polyfit(n, t, 1)[0], np.polyfit(n, it, 1)[0]
+            kp = np.polyfit(n, t - it, 1)[0]
+            print(f"  fitted: solve time ~ {key}^{kt:.2f}, iterations ~ {key}^{ki:.2f}, "
+                  f"time per iteration ~ {key}^{kp:.2f}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--studies", default=",".join(DEFAULT_STUDIES),
@@ -309,6 +353,9 @@ def main(argv=None) -> int:
     parser.add_argument("--time-limit", type=float, default=600.0,
                         help="IPOPT max_wall_time per variant [s] (default 600)")
     parser.add_argument("--json", help="also write the records to this file")
+    parser.add_argument("--scaling", action="store_true",
+                        help="solve time and iterations vs coefficients and constraint points "
+                             "(first study), with the fitted exponent")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--study", help=argparse.SUPPRESS)
     parser.add_argument("--variant", help=argparse.SUPPRESS)
@@ -317,6 +364,8 @@ def main(argv=None) -> int:
         return _child(args)
     studies = ["mini_kick", "kick"] if args.quick else [s for s in args.studies.split(",") if s]
     variants = ["exact", "lbfgs"] if args.quick else [v for v in args.variants.split(",") if v]
+    if args.scaling:
+        return scaling(studies[0], args)
     unknown = []
     for v in variants:
         try:

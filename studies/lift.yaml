@@ -46,7 +46,7 @@ discretization:
   integration_points: 121
   constraint_points: 25
   dense_factor: 10
-  refinement: {enabled: true, tolerance: 0.01, max_rounds: 3}
+  refinement: {enabled: true, tolerance: 0.01, max_rounds: 4}
 friction:
   enabled: true
   c_r: 100.0
@@ -55,7 +55,7 @@ criteria:
   - {type: energy, power: signed}
 constraints:
   - {type: joint_limits}
-  - {type: speed_limits}
+  - {type: speed_limits, scale: 0.98}    # 2% margin: the closed right arm's joint speeds are not splines and overshoot between points (measured 2.8% after 3 rounds)
   - {type: voltage_limits, scale: 0.99}   # 1% margin: the dense check allows 1% between points
   - {type: torque_limits}
   - {type: contact_stability, sole_scale: 0.97}   # 3% CoP margin: the dense check allows 1% between points
