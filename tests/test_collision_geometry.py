@@ -211,27 +211,32 @@ def test_dense_check_finds_a_planted_collision_at_its_instant(cm):
 
 def test_a_penetrating_pair_keeps_the_plane_of_an_earlier_linearization(talos, cm, monkeypatch):
     """Relinearized about a solve that ran one body through another (the pair was not active
-    yet), a pair keeps the witness of the latest earlier trajectory where it was farther apart:
-    the penetration's own normal may point the wrong way. Pairs that do not penetrate take the new
-    witness; an earlier penetration does not replace a shallower one."""
+    yet), a pair deeper than DEEP keeps the separating direction of the latest earlier trajectory
+    where it was farther apart (the penetration's own normal may point the wrong way), turned with
+    body a to its placement now, the rest of the witness (placements, for the support vertices)
+    its own. Pairs that do not penetrate that deep take the new witness."""
     from motionopt.geometry import constraint
     from motionopt.geometry.distance import Witness
 
     a, b = cm.pairs[0], cm.pairs[1]
-    table = {"apart": {a: 0.02, b: 0.04}, "through": {a: -0.17, b: 0.01}, "deeper": {a: -0.3, b: -0.2}}
+    table = {"apart": {a: 0.02, b: 0.04}, "through": {a: -0.17, b: -0.01}, "deeper": {a: -0.3, b: 0.01}}
+    turn = {"apart": np.eye(3), "through": np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+            "deeper": -np.eye(3)}  # body a's rotation in each trajectory
 
     def fake(_cm, _robot, q, pairs):
-        return {p: Witness(table[q][p], np.array([1.0, 0.0, 0.0]) * np.sign(table[q][p] + 1e-12),
-                           np.zeros(3), np.zeros(3), (np.eye(3), np.eye(3))) for p in pairs}
+        return {p: Witness(table[q][p], np.array([1.0, 0.0, 0.0]) * np.sign(table[q][p]),
+                           np.zeros(3), np.zeros(3), (turn[q], np.eye(3))) for p in pairs}
 
     monkeypatch.setattr(constraint, "body_witnesses", fake)
     first = Linearization(talos, lambda s: "apart")
     second = Linearization(talos, lambda s: "through", previous=first)
     got = second.witnesses(cm, 0.5, [a, b])
-    assert got[a].distance == 0.02 and got[a].normal[0] == 1.0  # the separated side kept
-    assert got[b].distance == 0.01                               # not penetrating: new witness
+    # a's side from 'apart' (+x in a's frame), turned with a by 90 degrees about z: +y now
+    assert np.allclose(got[a].normal, [0.0, 1.0, 0.0]) and got[a].distance == -0.17
+    assert got[a].rotations[0] is not None and np.allclose(got[a].rotations[0], turn["through"])
+    assert np.allclose(got[b].normal, [-1.0, 0.0, 0.0])  # 1 cm deep: its own witness
     third = Linearization(talos, lambda s: "deeper", previous=second)
-    got = third.witnesses(cm, 0.5, [a, b])
-    assert got[a].distance == 0.02 and got[b].distance == 0.01   # through the whole history
+    got = third.witnesses(cm, 0.5, [a])
+    assert np.allclose(got[a].normal, [-1.0, 0.0, 0.0])  # the side of 'apart', through the history
     alone = Linearization(talos, lambda s: "through")
-    assert alone.witnesses(cm, 0.5, [a])[a].distance == -0.17     # nothing earlier: its own
+    assert np.allclose(alone.witnesses(cm, 0.5, [a])[a].normal, [-1.0, 0.0, 0.0])  # nothing earlier

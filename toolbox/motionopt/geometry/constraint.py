@@ -27,8 +27,9 @@ import casadi as ca
 import numpy as np
 
 from .collision_model import CollisionModel, collision_model
-from .distance import body_distances, body_witnesses
+from .distance import Witness, body_distances, body_witnesses
 
+DEEP = 0.02             # m: a penetration deeper than this keeps an earlier side (Linearization)
 K_VERTICES = 16         # support vertices of body b kept per pair and point
 SUPPORT_CONES = ((np.radians(12.0), 7), (np.radians(25.0), 8))  # half-angle, directions
 PARAMS_PER_PAIR = 4 + 3 * K_VERTICES
@@ -55,10 +56,11 @@ class Linearization:
         if key not in self._witness:
             found = body_witnesses(cm, self.robot, self.configuration(s), pairs)
             if self.previous is not None:
-                deep = [p for p, w in found.items() if w.distance < 0]
+                deep = [p for p, w in found.items() if w.distance < -DEEP]
                 if deep:
                     before = self.previous.witnesses(cm, s, deep)
-                    found.update({p: before[p] for p in deep if before[p].distance > found[p].distance})
+                    found.update({p: _side_of(before[p], found[p]) for p in deep
+                                  if before[p].distance > found[p].distance})
             self._witness[key] = found
         return self._witness[key]
 
@@ -69,6 +71,15 @@ class Linearization:
             for p, d in body_distances(cm, self.robot, self.configuration(s)).items():
                 out[p] = min(out[p], d)
         return out
+
+
+def _side_of(before: Witness, now: Witness) -> Witness:
+    """`now` with the separating direction of `before` (fixed in body a's frame, turned with a to
+    its placement now), so the row pushes b back to the side it came from; the support vertices
+    are then chosen at the bodies' placements now (a stale choice lets a turned body through)."""
+    Ra_then, Ra_now = before.rotations[0], now.rotations[0]
+    normal = Ra_now @ (Ra_then.T @ before.normal)
+    return Witness(now.distance, normal, now.on_a, now.on_b, now.rotations)
 
 
 def pair_params(cm: CollisionModel, witness, pair) -> np.ndarray:
