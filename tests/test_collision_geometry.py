@@ -211,7 +211,7 @@ def test_dense_check_finds_a_planted_collision_at_its_instant(cm):
 
 def test_a_penetrating_pair_keeps_the_plane_of_an_earlier_linearization(talos, cm, monkeypatch):
     """Relinearized about a solve that ran one body through another (the pair was not active
-    yet), a pair deeper than DEEP keeps the separating direction of the latest earlier trajectory
+    yet: a newcomer), a pair deeper than DEEP keeps the separating direction of the latest earlier trajectory
     where it was farther apart (the penetration's own normal may point the wrong way), turned with
     body a to its placement now, the rest of the witness (placements, for the support vertices)
     its own. Pairs that do not penetrate that deep take the new witness."""
@@ -229,13 +229,15 @@ def test_a_penetrating_pair_keeps_the_plane_of_an_earlier_linearization(talos, c
 
     monkeypatch.setattr(constraint, "body_witnesses", fake)
     first = Linearization(talos, lambda s: "apart")
-    second = Linearization(talos, lambda s: "through", previous=first)
+    constrained = Linearization(talos, lambda s: "through", previous=first, newcomers=frozenset({b}))
+    assert np.allclose(constrained.witnesses(cm, 0.5, [a])[a].normal, [-1.0, 0.0, 0.0])  # was active
+    second = Linearization(talos, lambda s: "through", previous=first, newcomers=frozenset({a, b}))
     got = second.witnesses(cm, 0.5, [a, b])
     # a's side from 'apart' (+x in a's frame), turned with a by 90 degrees about z: +y now
     assert np.allclose(got[a].normal, [0.0, 1.0, 0.0]) and got[a].distance == -0.17
     assert got[a].rotations[0] is not None and np.allclose(got[a].rotations[0], turn["through"])
     assert np.allclose(got[b].normal, [-1.0, 0.0, 0.0])  # 1 cm deep: its own witness
-    third = Linearization(talos, lambda s: "deeper", previous=second)
+    third = Linearization(talos, lambda s: "deeper", previous=second, newcomers=frozenset({a}))
     got = third.witnesses(cm, 0.5, [a])
     assert np.allclose(got[a].normal, [-1.0, 0.0, 0.0])  # the side of 'apart', through the history
     alone = Linearization(talos, lambda s: "through")

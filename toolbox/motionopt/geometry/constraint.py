@@ -44,19 +44,22 @@ class Linearization:
     configuration: object          # s -> full Pinocchio configuration
     samples: int = 41              # points along s where the active set is screened
     previous: "Linearization | None" = None  # the trajectory linearized about before this one
+    newcomers: frozenset = frozenset()  # pairs not constrained when `previous` was solved
     _witness: dict = field(default_factory=dict)
 
     def witnesses(self, cm: CollisionModel, s: float, pairs) -> dict:
-        """Pair -> Witness at s. A pair that penetrates here keeps the plane of the latest earlier
-        linearization where it was farther apart: a solve that ran an arm through a thigh
-        before the pair was active would otherwise get the penetration's normal, which may push
-        the arm on through (measured on the box lift: the wrists 17 cm inside the thighs after
-        the first stage, then the next stage diverged)."""
+        """Pair -> Witness at s. A pair that was not constrained in the solve this trajectory
+        comes from (`newcomers`) and penetrates here by more than DEEP keeps the side of the
+        latest earlier linearization where it was farther apart: a solve that ran an arm through
+        a thigh before the pair was active would otherwise get the penetration's normal, which
+        may push the arm on through (measured on the box lift: the wrists 17 cm inside the thighs
+        after the first stage, then the next stage diverged). Pairs that were constrained take
+        their new witness (falling back for them too let the kick's arm into the pelvis)."""
         key = (round(float(s), 9), tuple(pairs))
         if key not in self._witness:
             found = body_witnesses(cm, self.robot, self.configuration(s), pairs)
             if self.previous is not None:
-                deep = [p for p, w in found.items() if w.distance < -DEEP]
+                deep = [p for p, w in found.items() if w.distance < -DEEP and p in self.newcomers]
                 if deep:
                     before = self.previous.witnesses(cm, s, deep)
                     found.update({p: _side_of(before[p], found[p]) for p in deep
@@ -265,7 +268,10 @@ def relinearized(problem, sol, forced=()):
         old = [i for i, b in enumerate(blocks) if b.name == name]
         keep = tuple(blocks[old[0]].labels) if old else ()
         before = getattr(blocks[old[0]].params, "linearization", None) if old else None
+        constrained = set(getattr(blocks[old[0]].params, "active", ())) if old else set()
         lin = solution_linearization(problem, sol, previous=before or default_linearization(ctx))
+        cm = collision_model(problem.robot)
+        lin.newcomers = frozenset(p for p in (cm.pairs if cm else ()) if p not in constrained)
         new = collision_block(spec, ctx, ("constraints", k), lin, tuple(forced) + keep)
         if old:
             if new is None:
