@@ -7,5 +7,5 @@ extends: lift.yaml
 description: Talos lifts 8 kg without actuator limits (the paper's counter-example)
 constraints:
   - {type: joint_limits}
-  - {type: speed_limits}
+  - {type: speed_limits, scale: 0.98}   # as lift.yaml
   - {type: contact_stability, sole_scale: 0.97}
