@@ -242,3 +242,29 @@ def test_a_penetrating_pair_keeps_the_plane_of_an_earlier_linearization(talos, c
     assert np.allclose(got[a].normal, [-1.0, 0.0, 0.0])  # the side of 'apart', through the history
     alone = Linearization(talos, lambda s: "through")
     assert np.allclose(alone.witnesses(cm, 0.5, [a])[a].normal, [-1.0, 0.0, 0.0])  # nothing earlier
+
+
+def test_pairs_a_solve_ran_through_are_found_and_added_on_the_same_linearization(kick_problem, cm,
+                                                                                  monkeypatch):
+    """run_through names the unconstrained pairs more than DEEP into each other along a solution
+    (constrained pairs and shallow ones are the dense check's business); with_pairs adds them to
+    the rows, linearized about the same trajectory as the rows already there."""
+    from motionopt.geometry import constraint
+    from motionopt.solve import default_guess, solution_from_x
+
+    (block,) = [b for b in kick_problem.terms.blocks if b.family == "self_collision"]
+    active = set(block.params.active)
+    free = [p for p in cm.pairs if p not in active]
+    deep, shallow, held = free[0], free[1], sorted(active)[0]
+    table = {p: 0.5 for p in cm.pairs}
+    table.update({deep: -0.17, shallow: -0.01, held: -0.3})
+    monkeypatch.setattr(constraint.Linearization, "min_distances", lambda self, _cm: dict(table))
+    s_con = np.linspace(0, 1, 13)
+    sol = solution_from_x(kick_problem, default_guess(kick_problem), s_con)
+    assert constraint.run_through(kick_problem, sol) == [cm.pair_name(deep)]
+    monkeypatch.undo()
+    grown = constraint.with_pairs(kick_problem, [cm.pair_name(deep)])
+    (new,) = [b for b in grown.terms.blocks if b.family == "self_collision"]
+    assert set(new.params.active) == active | {deep}
+    assert new.params.linearization is block.params.linearization
+    assert cm.pair_name(deep) in new.labels

@@ -50,6 +50,9 @@ def continuation(problem, s_con, *, solver: dict, cache: dict, x0=None, progress
 
     Why: the regularised dry friction atan(c_r qd) is stiff at the study's c_r; measured on the
     Talos showcases, a soft stage first takes fewer iterations in total (docs/performance.md)."""
+    from .geometry.constraint import run_through, with_pairs
+    from .phases import announce
+
     friction = problem.config.get("friction") or {}
     schedule = list(friction.get("continuation") or []) if problem.setup.friction else []
     started = time.perf_counter()
@@ -58,6 +61,18 @@ def continuation(problem, s_con, *, solver: dict, cache: dict, x0=None, progress
         out = _timed_solve(phases, problem, s_con, x0=x, c_r=c_r, options=solver, cache=cache,
                            progress=progress, time_limit=_remaining(time_limit, started),
                            label=f"[c_r={c_r:g}] ", warm=warm)
+        through = run_through(problem, out.solution)
+        if through:
+            # the stage ran bodies through each other before their pair was constrained: redo it
+            # from its own start with those pairs (measured on the box lift: the wrists 17 cm into
+            # the thighs, from which the next stage diverged)
+            announce(progress or sys.stderr, "solve", f"[c_r={c_r:g}] went through "
+                     f"{', '.join(through)} (pairs not yet constrained): solved again with them")
+            stages.append(out)
+            problem = with_pairs(problem, through)
+            out = _timed_solve(phases, problem, s_con, x0=x, c_r=c_r, options=solver, cache=cache,
+                               progress=progress, time_limit=_remaining(time_limit, started),
+                               label=f"[c_r={c_r:g}, with {len(through)} pairs] ", warm=warm)
         stages.append(out)
         x, warm = out.x, (out if out.converged else None)
         problem = relinearize(problem, out)

@@ -251,14 +251,18 @@ class _Context:
         self.initial_q, self.final_q = problem.initial_q, problem.final_q
 
 
-def relinearized(problem, sol, forced=()):
-    """`problem` with its self_collision blocks linearized about `sol` (a Solution): per-point
-    constants at sol's configurations, active pairs grown by those near along sol and `forced`
-    (pair names); pairs already active stay (rows never disappear between solves)."""
+def _collision_specs(problem) -> list:
+    return [(k, c) for k, c in enumerate(problem.config.get("constraints") or [])
+            if c.get("type") == "self_collision" and c.get("enabled", True)]
+
+
+def _rebuilt(problem, linearization_for, forced=()):
+    """`problem` with each self_collision block rebuilt: `linearization_for(old block or None,
+    ctx)` gives its linearization; active pairs grown by those near along it and `forced` (pair
+    names); pairs already active stay (rows never disappear between solves)."""
     import dataclasses
 
-    specs = [(k, c) for k, c in enumerate(problem.config.get("constraints") or [])
-             if c.get("type") == "self_collision" and c.get("enabled", True)]
+    specs = _collision_specs(problem)
     if not specs:
         return problem
     ctx = _Context(problem)
@@ -267,11 +271,7 @@ def relinearized(problem, sol, forced=()):
         name = spec.get("name") or "self_collision"
         old = [i for i, b in enumerate(blocks) if b.name == name]
         keep = tuple(blocks[old[0]].labels) if old else ()
-        before = getattr(blocks[old[0]].params, "linearization", None) if old else None
-        constrained = set(getattr(blocks[old[0]].params, "active", ())) if old else set()
-        lin = solution_linearization(problem, sol, previous=before or default_linearization(ctx))
-        cm = collision_model(problem.robot)
-        lin.newcomers = frozenset(p for p in (cm.pairs if cm else ()) if p not in constrained)
+        lin = linearization_for(blocks[old[0]] if old else None, ctx)
         new = collision_block(spec, ctx, ("constraints", k), lin, tuple(forced) + keep)
         if old:
             if new is None:
@@ -282,6 +282,49 @@ def relinearized(problem, sol, forced=()):
             blocks.append(new)
     terms = dataclasses.replace(problem.terms, blocks=blocks)
     return dataclasses.replace(problem, terms=terms)
+
+
+def relinearized(problem, sol, forced=()):
+    """`problem` with its self_collision blocks linearized about `sol` (a Solution): per-point
+    constants at sol's configurations, active pairs grown by those near along sol and `forced`
+    (pair names). Pairs not constrained in the solve of `sol` fall back on the side of the
+    previous linearization when they penetrate deeply (`Linearization.witnesses`)."""
+
+    def linearization_for(block, ctx):
+        before = getattr(block.params, "linearization", None) if block is not None else None
+        constrained = set(getattr(block.params, "active", ())) if block is not None else set()
+        lin = solution_linearization(problem, sol, previous=before or default_linearization(ctx))
+        cm = collision_model(problem.robot)
+        lin.newcomers = frozenset(p for p in (cm.pairs if cm else ()) if p not in constrained)
+        return lin
+
+    return _rebuilt(problem, linearization_for, forced)
+
+
+def run_through(problem, sol) -> list:
+    """Names of the candidate pairs that `problem`'s self_collision rows did not constrain and
+    that `sol` runs more than DEEP into each other (screened along sol): a solve that went
+    through a body before the pair was active."""
+    if not _collision_specs(problem):
+        return []
+    cm = collision_model(problem.robot)
+    if cm is None:
+        return []
+    constrained = set()
+    for b in problem.terms.blocks:
+        constrained |= set(getattr(b.params, "active", ()) if b.family == "self_collision" else ())
+    near = solution_linearization(problem, sol).min_distances(cm)
+    return sorted(cm.pair_name(p) for p, d in near.items() if d < -DEEP and p not in constrained)
+
+
+def with_pairs(problem, names):
+    """`problem` with the pairs `names` added to its self_collision rows, linearized about the
+    same trajectory as the rows already there (to redo a solve with them from its own start)."""
+    def same(block, ctx):
+        lin = getattr(block.params, "linearization", None) if block is not None else None
+        return lin or default_linearization(ctx)
+
+    return _rebuilt(problem, same, names)
 
 
 def dense_check(problem, block, configurations, s_values, tol: float, s_con=()):
