@@ -246,9 +246,10 @@ def test_a_penetrating_pair_keeps_the_plane_of_an_earlier_linearization(talos, c
 
 def test_pairs_a_solve_ran_through_are_found_and_added_on_the_same_linearization(kick_problem, cm,
                                                                                   monkeypatch):
-    """run_through names the unconstrained pairs more than DEEP into each other along a solution
-    (constrained pairs and shallow ones are the dense check's business); with_pairs adds them to
-    the rows, linearized about the same trajectory as the rows already there."""
+    """run_through: when an unconstrained pair is more than THROUGH inside along a solution, every
+    unconstrained pair more than DEEP inside (constrained pairs are the dense check's business;
+    without one that went through, none: the next stage's rows keep their earlier side);
+    with_pairs adds them to the rows, linearized about the same trajectory as the rows already there."""
     from motionopt.geometry import constraint
     from motionopt.solve import default_guess, solution_from_x
 
@@ -257,11 +258,15 @@ def test_pairs_a_solve_ran_through_are_found_and_added_on_the_same_linearization
     free = [p for p in cm.pairs if p not in active]
     deep, shallow, held = free[0], free[1], sorted(active)[0]
     table = {p: 0.5 for p in cm.pairs}
-    table.update({deep: -0.17, shallow: -0.01, held: -0.3})
+    table.update({deep: -0.17, shallow: -0.06, held: -0.3, free[2]: -0.01})
+    assert constraint.DEEP < 0.06 < constraint.THROUGH < 0.17
     monkeypatch.setattr(constraint.Linearization, "min_distances", lambda self, _cm: dict(table))
     s_con = np.linspace(0, 1, 13)
     sol = solution_from_x(kick_problem, default_guess(kick_problem), s_con)
-    assert constraint.run_through(kick_problem, sol) == [cm.pair_name(deep)]
+    assert constraint.run_through(kick_problem, sol) == sorted([cm.pair_name(deep), cm.pair_name(shallow)])
+    table[deep] = -0.09  # nothing went through: the stage is not solved again
+    assert constraint.run_through(kick_problem, sol) == []
+    table[deep] = -0.17
     monkeypatch.undo()
     grown = constraint.with_pairs(kick_problem, [cm.pair_name(deep)])
     (new,) = [b for b in grown.terms.blocks if b.family == "self_collision"]

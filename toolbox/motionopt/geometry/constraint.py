@@ -30,6 +30,7 @@ from .collision_model import CollisionModel, collision_model
 from .distance import Witness, body_distances, body_witnesses
 
 DEEP = 0.02             # m: a penetration deeper than this keeps an earlier side (Linearization)
+THROUGH = 0.10          # m: a penetration deeper than this means one body went through the other
 K_VERTICES = 16         # support vertices of body b kept per pair and point
 SUPPORT_CONES = ((np.radians(12.0), 7), (np.radians(25.0), 8))  # half-angle, directions
 PARAMS_PER_PAIR = 4 + 3 * K_VERTICES
@@ -302,9 +303,12 @@ def relinearized(problem, sol, forced=()):
 
 
 def run_through(problem, sol) -> list:
-    """Names of the candidate pairs that `problem`'s self_collision rows did not constrain and
-    that `sol` runs more than DEEP into each other (screened along sol): a solve that went
-    through a body before the pair was active."""
+    """When `sol` runs a pair that `problem`'s self_collision rows did not constrain more than
+    THROUGH into each other (screened along sol), the names of every such pair more than DEEP
+    inside: a solve that went through a body before the pair was active (the box lift's first
+    stage: the wrists 17 cm into the thighs). Otherwise none: shallower ones are left to the
+    next stage, whose rows keep their earlier side (`Linearization.witnesses`): re-solving the kick's first stage for its forearm 5 cm in
+    the pelvis led its later rounds into the pelvis (-46 mm at the end, against +6.4 mm without)."""
     if not _collision_specs(problem):
         return []
     cm = collision_model(problem.robot)
@@ -314,7 +318,10 @@ def run_through(problem, sol) -> list:
     for b in problem.terms.blocks:
         constrained |= set(getattr(b.params, "active", ()) if b.family == "self_collision" else ())
     near = solution_linearization(problem, sol).min_distances(cm)
-    return sorted(cm.pair_name(p) for p, d in near.items() if d < -DEEP and p not in constrained)
+    inside = {p: d for p, d in near.items() if d < -DEEP and p not in constrained}
+    if not any(d < -THROUGH for d in inside.values()):
+        return []
+    return sorted(cm.pair_name(p) for p in inside)
 
 
 def with_pairs(problem, names):
