@@ -126,3 +126,18 @@ def test_carried_object_weight_reaches_the_ground_and_the_grasp_is_internal(lift
         grasp_frame = robot.grasps["grasp:gripper_right_base_link"]
         err = pin.log6(data.oMf[grasp_frame.object_frame_id].actInv(data.oMf[grasp_frame.frame_id]))
         assert np.max(np.abs(err.vector)) < 1e-10
+
+
+@pytest.mark.parametrize("motion, noted", [
+    ({"free_initial": False, "final_posture": "initial"}, True),
+    ({"free_initial": True, "final_posture": "initial"}, False),
+])
+def test_rest_cop_margin_on_one_foot_is_relaxed_only_for_a_given_posture(motion, noted):
+    """On one foot at rest, a given posture fixes the CoP (the CoM's projection): the margin is
+    what it allows, with a note; a posture the optimizer chooses (free_initial, and a final
+    posture equal to that initial one: the kick) keeps the asked margin and no note."""
+    problem = mini_problem([{"type": "rest_contacts", "name": "rest", "cop_margin": 0.2}], **motion)
+    notes = [n for n in problem.terms.notes if n.startswith("rest")]
+    assert bool(notes) == noted
+    if noted:  # mini_biped's initial posture stands on two feet: its CoM is off the support sole
+        assert "infeasible as posed" in notes[0] or "what the posture allows" in notes[0]

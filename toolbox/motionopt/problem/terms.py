@@ -570,7 +570,10 @@ def _fixed_rest_margin(spec, ctx, cname: str, s: float, frac: float, terms) -> f
     import pinocchio as pin
 
     motion = ctx.config.get("motion") or {}
-    if (s == 0.0 and motion.get("free_initial")) or (s == 1.0 and motion.get("final_posture") == "free"):
+    free_initial = bool(motion.get("free_initial"))
+    free_final = motion.get("final_posture") == "free" or (
+        motion.get("final_posture") == "initial" and free_initial)  # ends where it chose to start
+    if (s == 0.0 and free_initial) or (s == 1.0 and free_final):
         return frac
     q = ctx.initial_q if s == 0.0 else ctx.final_q
     model, data = ctx.robot.model, ctx.robot.model.createData()
