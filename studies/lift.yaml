@@ -57,7 +57,7 @@ constraints:
   - {type: joint_limits}
   - {type: speed_limits, scale: 0.98}    # 2% margin: the closed right arm's joint speeds are not splines and overshoot between points (measured 2.8% after 3 rounds)
   - {type: voltage_limits, scale: 0.99}   # 1% margin: the dense check allows 1% between points
-  - {type: torque_limits}
+  - {type: torque_limits, scale: 0.99}   # 1% margin: measured 1.005 of the limit on the 200 Hz reference between points (arm_right_6, 0.26 s)
   - {type: contact_stability, sole_scale: 0.97}   # 3% CoP margin: the dense check allows 1% between points
 solver:
   hessian: exact
