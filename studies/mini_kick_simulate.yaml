@@ -1,7 +1,6 @@
 # The small kick played on a MuJoCo plant (docs/simulate.md): the exported FMU drives a joint PD +
-# feed-forward controller, the verdict goes into summary.json. Nothing in mini_kick keeps the swing
-# foot off the floor and its toe dips 7 mm into it: the plant reports that contact (verdict "stays
-# up", not passed) until the optimizer keeps swing soles above the ground.
+# feed-forward controller, the verdict goes into summary.json. The swing sole's ground clearance
+# (on by default) keeps its toe off the floor, so the plant's swing foot touches nothing.
 name: mini_kick_simulate
 extends: mini_kick.yaml
 description: mini_biped kick validated by simulation

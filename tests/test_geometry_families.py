@@ -134,10 +134,20 @@ def test_carried_object_weight_reaches_the_ground_and_the_grasp_is_internal(lift
 ])
 def test_rest_cop_margin_on_one_foot_is_relaxed_only_for_a_given_posture(motion, noted):
     """On one foot at rest, a given posture fixes the CoP (the CoM's projection): the margin is
-    what it allows, with a note; a posture the optimizer chooses (free_initial, and a final
-    posture equal to that initial one: the kick) keeps the asked margin and no note."""
+    what it allows, with a note; a posture the optimizer chooses (free_initial) keeps the asked
+    margin and no note, and a final posture equal to that initial one (the kick) is asked only
+    to stay on the sole: its CoP is the start's, which the start's row holds."""
     problem = mini_problem([{"type": "rest_contacts", "name": "rest", "cop_margin": 0.2}], **motion)
     notes = [n for n in problem.terms.notes if n.startswith("rest")]
     assert bool(notes) == noted
     if noted:  # mini_biped's initial posture stands on two feet: its CoM is off the support sole
         assert "infeasible as posed" in notes[0] or "what the posture allows" in notes[0]
+    else:
+        from types import SimpleNamespace
+
+        from motionopt.problem.terms import _fixed_rest_margin
+
+        ctx = SimpleNamespace(config=problem.config)  # a chosen posture needs nothing else
+        spec = {"type": "rest_contacts", "name": "rest"}
+        assert _fixed_rest_margin(spec, ctx, "right_foot", 0.0, 0.2, problem.terms) == 0.2
+        assert _fixed_rest_margin(spec, ctx, "right_foot", 1.0, 0.2, problem.terms) == 0.0

@@ -571,9 +571,12 @@ def _fixed_rest_margin(spec, ctx, cname: str, s: float, frac: float, terms) -> f
 
     motion = ctx.config.get("motion") or {}
     free_initial = bool(motion.get("free_initial"))
-    free_final = motion.get("final_posture") == "free" or (
-        motion.get("final_posture") == "initial" and free_initial)  # ends where it chose to start
-    if (s == 0.0 and free_initial) or (s == 1.0 and free_final):
+    if s == 1.0 and free_initial and motion.get("final_posture") == "initial":
+        # it ends at rest in the posture it chose to start in, whose row (s = 0) asks the margin:
+        # the same CoP, so this row only keeps it on the sole (a second active row on the same
+        # quantity would make the constraints degenerate)
+        return 0.0
+    if (s == 0.0 and free_initial) or (s == 1.0 and motion.get("final_posture") == "free"):
         return frac
     q = ctx.initial_q if s == 0.0 else ctx.final_q
     model, data = ctx.robot.model, ctx.robot.model.createData()
