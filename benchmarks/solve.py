@@ -197,7 +197,8 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
         # the study's friction continuation, as `motionopt run` solves it (pipeline.continuation)
         from motionopt.pipeline import continuation
 
-        stages = continuation(problem, s_con, solver=options, cache=cache, time_limit=time_limit)
+        # the study's c_r below is solved on the problem as built, as this variant always did
+        stages, _ = continuation(problem, s_con, solver=options, cache=cache, time_limit=time_limit)
         warm = stages[-1] if stages and stages[-1].converged else None
     else:
         warm = first

@@ -46,7 +46,9 @@ def continuation(problem, s_con, *, solver: dict, cache: dict, x0=None, progress
                  time_limit: float | None = None, phases=None) -> list:
     """The study's friction continuation (`friction.continuation`: c_r values below c_r), one
     solve per value; each stage starts from the previous one's x and multipliers (a stage that did
-    not converge passes on its x only). Returns the stages' outcomes (none without friction).
+    not converge passes on its x only). Returns the stages' outcomes (none without friction) and
+    the problem to solve next: linearized about the last stage, with the pairs a stage ran
+    through (`run_through`) kept.
 
     Why: the regularised dry friction atan(c_r qd) is stiff at the study's c_r; measured on the
     Talos showcases, a soft stage first takes fewer iterations in total (docs/performance.md)."""
@@ -76,7 +78,7 @@ def continuation(problem, s_con, *, solver: dict, cache: dict, x0=None, progress
         stages.append(out)
         x, warm = out.x, (out if out.converged else None)
         problem = relinearize(problem, out)
-    return stages
+    return stages, problem
 
 
 def relinearize(problem, outcome, forced=()):
@@ -145,12 +147,10 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
     announce(progress, "solve", _plan(problem, solver, disc))
     if warm_x is not None:
         problem = relinearize_x(problem, warm_x, s_con)
-    stages = continuation(problem, s_con, solver=solver, cache=cache, x0=warm_x, progress=progress,
-                          time_limit=time_limit, phases=phases)
+    stages, problem = continuation(problem, s_con, solver=solver, cache=cache, x0=warm_x,
+                                   progress=progress, time_limit=time_limit, phases=phases)
     solves = [(o.iterations, o.solve_seconds) for o in stages]  # every IPOPT run, in order
     queued = sum(o.timing.get("optimized_queued", 0) for o in stages)  # quick libraries in use
-    if stages:
-        problem = relinearize(problem, stages[-1])
     x = stages[-1].x if stages else warm_x
     stage = stages[-1] if stages and stages[-1].converged else None
     refine = disc.get("refinement") or {}
@@ -201,7 +201,6 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
         # linearized about this one
         new_pairs = sorted(set(ver.too_close_pairs) - set(forced))
         forced = sorted(set(forced) | set(ver.too_close_pairs))
-        next_problem = relinearize(problem, out, forced)
         if (not refine.get("enabled", True) or not out.converged
                 or ver.max_violation <= tol
                 or rounds >= int(refine.get("max_rounds", 3))):
@@ -215,7 +214,7 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
                              + (["self_collision relinearized"] if ver.stale_linearization else []))
                  + f" (violations above the tolerance {tol:g}), warm re-solve")
         previous = (out, ver, extra)
-        problem = next_problem
+        problem = relinearize(problem, out, forced)
         extra = {**extra, **{k: np.union1d(extra.get(k, []), v) for k, v in new.items()}}
         rounds += 1
     out.timing["optimized_queued"] = queued  # libraries used quick, their optimized build queued
