@@ -566,15 +566,17 @@ def _fixed_rest_margin(spec, ctx, cname: str, s: float, frac: float, terms) -> f
     is given (not free) and its static CoP (the CoM's projection along the sole's normal) has less
     room; then that room (what the posture allows), with a note: no motion can move the CoP of a
     robot standing still on one foot in a fixed posture, so asking more is infeasible by
-    construction, not by the optimizer's fault."""
+    construction, not by the optimizer's fault. At the end of a motion that returns to the
+    initial posture it chose (free_initial), 0: the start's row holds the margin."""
     import pinocchio as pin
 
     motion = ctx.config.get("motion") or {}
     free_initial = bool(motion.get("free_initial"))
     if s == 1.0 and free_initial and motion.get("final_posture") == "initial":
-        # it ends at rest in the posture it chose to start in, whose row (s = 0) asks the margin:
-        # the same CoP, so this row only keeps it on the sole (a second active row on the same
-        # quantity would make the constraints degenerate)
+        # it ends at rest in the posture it chose to start in, whose row (s = 0) asks the margin
+        # of the same CoP, so this row only keeps it on the sole (asking the margin twice sent
+        # the kick on another path: 180 instead of 128 first-stage iterations, its forearm into
+        # the pelvis at the end)
         return 0.0
     if (s == 0.0 and free_initial) or (s == 1.0 and motion.get("final_posture") == "free"):
         return frac
