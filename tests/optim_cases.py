@@ -85,6 +85,22 @@ def perturbed_guess(problem, seed: int, T: float = 0.7):
     return x, [100.0, 1.0]
 
 
+def assert_first_derivatives_match_ad(tr, x, p):
+    """The transcription's objective, gradient, constraints and Jacobian at (x, p) against
+    casadi's AD of its own expressions: the same values in another order, equal to rounding."""
+    import casadi as ca
+    import pytest
+
+    ref = ca.Function("ref", [tr.x, tr.p], [tr.f, ca.gradient(tr.f, tr.x), tr.g, ca.jacobian(tr.g, tr.x)])
+    f0, grad0, g0, J0 = (np.array(v) for v in ref(x, p))
+    f1, grad1 = (np.array(v) for v in tr.grad_f_function()(x, p))
+    g1, J1 = (np.array(v) for v in tr.jac_g_function()(x, p))
+    assert f1 == pytest.approx(f0, rel=1e-13)
+    assert np.max(np.abs(grad1 - grad0)) <= 1e-12 * np.max(np.abs(grad0))
+    assert np.max(np.abs(g1 - g0)) <= 1e-12 * max(1.0, np.max(np.abs(g0)))
+    assert np.max(np.abs(J1 - J0)) <= 1e-12 * np.max(np.abs(J0))
+
+
 def bent_lift_problem():
     """The lift's problem (its rigid box held by both hands) from half-sitting with both elbows
     bent to -1.3 rad, joint limits only: the grasp closure without a posture solve (at

@@ -8,7 +8,7 @@ import pytest
 from motionopt.problem.build import build_problem
 from motionopt.problem.nlp import Transcription
 
-from optim_cases import hessians, perturbed_guess, study_config
+from optim_cases import assert_first_derivatives_match_ad, hessians, perturbed_guess, study_config
 
 
 @pytest.fixture(scope="module")
@@ -37,16 +37,8 @@ def test_local_coefficients_reproduce_the_point_map(problem, cache):
 
 def test_gradient_and_jacobian_equal_casadi_ad(problem, cache):
     tr = Transcription(problem, np.linspace(0, 1, 13), cache=cache)
-    ref = ca.Function("ref", [tr.x, tr.p], [tr.f, ca.gradient(tr.f, tr.x), tr.g, ca.jacobian(tr.g, tr.x)])
     x, p = perturbed_guess(problem, 0)
-    f0, grad0, g0, J0 = (np.array(v) for v in ref(x, p))
-    f1, grad1 = (np.array(v) for v in tr.grad_f_function()(x, p))
-    g1, J1 = (np.array(v) for v in tr.jac_g_function()(x, p))
-    # same expressions in another order: agreement to rounding
-    assert f1 == pytest.approx(f0, rel=1e-13)
-    assert np.max(np.abs(grad1 - grad0)) <= 1e-12 * np.max(np.abs(grad0))
-    assert np.max(np.abs(g1 - g0)) <= 1e-12 * max(1.0, np.max(np.abs(g0)))
-    assert np.max(np.abs(J1 - J0)) <= 1e-12 * np.max(np.abs(J0))
+    assert_first_derivatives_match_ad(tr, x, p)  # same expressions in another order: to rounding
 
 
 @pytest.mark.parametrize("refined", [False, True])

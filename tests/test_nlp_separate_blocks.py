@@ -12,7 +12,8 @@ import pytest
 from motionopt.problem.build import build_problem
 from motionopt.problem.nlp import Transcription
 from motionopt.problem.terms import Block
-from optim_cases import bent_lift_problem, hessians, perturbed_guess, study_config
+from optim_cases import (assert_first_derivatives_match_ad, bent_lift_problem, hessians,
+                         perturbed_guess, study_config)
 
 
 def _hand_rows(pt, pp):
@@ -42,15 +43,8 @@ def problem():
 def test_derivatives_equal_casadi_ad(problem, refined):
     extra = {"hand_sep": [0.041, 0.333, 0.777]} if refined else None
     tr = Transcription(problem, np.linspace(0, 1, 13), hessian="exact", cache={}, extra_points=extra)
-    ref = ca.Function("ref", [tr.x, tr.p], [tr.f, ca.gradient(tr.f, tr.x), tr.g, ca.jacobian(tr.g, tr.x)])
     x, p = perturbed_guess(problem, 0)
-    f0, grad0, g0, J0 = (np.array(v) for v in ref(x, p))
-    f1, grad1 = (np.array(v) for v in tr.grad_f_function()(x, p))
-    g1, J1 = (np.array(v) for v in tr.jac_g_function()(x, p))
-    assert f1 == pytest.approx(f0, rel=1e-13)
-    assert np.max(np.abs(grad1 - grad0)) <= 1e-12 * np.max(np.abs(grad0))
-    assert np.max(np.abs(g1 - g0)) <= 1e-12 * max(1.0, np.max(np.abs(g0)))
-    assert np.max(np.abs(J1 - J0)) <= 1e-12 * np.max(np.abs(J0))
+    assert_first_derivatives_match_ad(tr, x, p)
     lg = np.random.default_rng(2).normal(size=tr.g.numel())
     H1, H0 = hessians(tr, x, p, 0.7, lg)
     assert np.max(np.abs(H1 - H0)) <= 1e-11 * np.max(np.abs(H0))
