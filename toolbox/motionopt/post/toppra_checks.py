@@ -16,11 +16,13 @@ Constraints, each an independent toppra constraint family (reported separately, 
   family set, and the worst |qdd_j| / a_max_j at the samples with joint and time) but left out of
   the feasible / controllable sets and the time-optimal margin. `accel_limits="derived"` makes it
   count like a real limit;
-* torque: |tau_j| <= u_max_j (`JointTorqueConstraint`) with tau from an inverse-dynamics callable
-  inv_dyn(q, qd, qdd) (rigid body; for a free-flyer the base follows from the support contact held
-  at rest and the support wrench closes the base rows) plus dry friction u_d sign(qd) (toppra's
-  `fs_coef`) when friction is on. With further contacts their wrenches follow `physics.WrenchSplit`
-  (reference wrenches + least-squares share of the change), evaluated per gridpoint.
+* torque: |tau_j| <= u_max_j (toppra's `JointTorqueConstraint` form, `torque_coefficients`) with
+  tau from an inverse-dynamics callable inv_dyn(q, qd, qdd) (rigid body; for a free-flyer the base
+  follows from the support contact held at rest and the support wrench closes the base rows) plus,
+  when friction is on, eq. 4's dry friction 2 u_d / pi atan(c_r qd) at the optimized speeds
+  (`dry_friction`; toppra's own u_d sign(qd) jumps to u_d where the path comes to rest). With
+  further contacts their wrenches follow `physics.WrenchSplit` (reference wrenches +
+  least-squares share of the change), evaluated per gridpoint.
 
 toppra's canonical form a(s) sdd + b(s) sd^2 + c(s) cannot hold viscous friction u_v qd nor the
 voltage limit -u_max <= u + u_max/qd_max qd <= u_max (both are linear in sd, not in sd^2), nor
@@ -33,11 +35,10 @@ the optimized path velocity against the largest admissible one (and the smallest
 The timing is inside when the worst ratio is <= 1 + tol (default tol 1e-3). At the samples the
 Hermite path has the reference's exact derivatives, so at the optimized timing toppra's
 coefficients are exact and a constraint the optimizer made active gives a ratio of 1 up to the
-optimizer's and the LP solver's precision, which the tolerance absorbs. The torque toppra sees is
-rigid body + u_d sign(qd): without the viscous term and with the sign instead of the reference's
-2 u_d / pi atan(c_r qd) (they differ only for |qd| of a few 1 / c_r). The reference's exact torque
-and its voltage are judged by `check_limits`, not here. Only the gridpoints are checked (the
-reference samples, thinned to `max_gridpoints`).
+optimizer's and the LP solver's precision, which the tolerance absorbs. The torque toppra sees at
+the optimized timing is rigid body + eq. 4's dry term: the reference's torque without the viscous
+term. The reference's exact torque and its voltage are judged by `check_limits`, not here. Only
+the gridpoints are checked (the reference samples, thinned to `max_gridpoints`).
 
 Time-optimal duration of the same path: toppra's forward pass with the `seidel` solver wrapper and
 the `ParametrizeConstAccel` parametrizer (toppra issues #56 and #150: the default spline
@@ -107,13 +108,46 @@ def _set_report(X: np.ndarray, times: np.ndarray, tol: float) -> dict:
     }
 
 
-def _grid_torque_constraint(inv_dyn_at, tau_lim, fs_coef, gridpoints):
-    """toppra LinearConstraint for torques whose inverse dynamics depend on the gridpoint index.
+def dry_friction(u_d, c_r):
+    """speeds (N, n) -> (N, n) dry friction of eq. 4, 2 u_d / pi atan(c_r qd) [N m], the optimizer's.
 
-    Same coefficients as toppra's JointTorqueConstraint: c = f(q, 0, 0), a = f(q, 0, q') - c,
-    b = f(q, q', q'') - c, dry friction fs sign(q') added to c; used when extra contact wrenches
-    depend on where along the path one is.
-    """
+    Not toppra's u_d sign(q'): where the path comes to rest (q' -> 0, the end of a rest-to-rest
+    motion) the sign jumps to +-u_d on a q' of 1e-13 while eq. 4 goes to 0. On the lift that was
+    arm_right_5's last gridpoint: 2.919 N m rigid + 0.090 sign friction over its 3 N m limit, an
+    empty set; eq. 4 adds 1.3e-12 N m there."""
+    u_d = np.asarray(u_d, dtype=float)
+
+    def at(speeds):
+        return (2.0 / np.pi) * u_d[None, :] * np.arctan(c_r * np.asarray(speeds, dtype=float))
+
+    return at
+
+
+def torque_coefficients(inv_dyn_at, friction_at, path, gridpoints):
+    """(a, b, c), each (N, n): toppra's torque form tau = a sdd + b sd^2 + c at the gridpoints.
+
+    toppra's JointTorqueConstraint coefficients (c = f(q, 0, 0), a = f(q, 0, q') - c,
+    b = f(q, q', q'') - c) with the inverse dynamics `inv_dyn_at(i, q, qd, qdd)` of gridpoint i,
+    and the dry friction `friction_at(q')` added to c: friction evaluated at the joint speeds of the
+    optimized timing (sd = 1), so the torque toppra sees there is rigid body + eq. 4's dry term,
+    exactly what the optimizer bounded but for the viscous u_v qd (see `not_in_toppra`). Friction
+    depends on sd, which toppra's form cannot hold: at sd = 1, where the feasible and controllable
+    verdicts are taken (x = 1, sdd = 0 at every gridpoint), it is exact; at other sd (the
+    time-optimal profile) it is held at that value, off by at most u_d (1 - 2/pi atan(c_r |qd|))
+    per joint, and the profile's `post_check` recomputes the exact friction."""
+    grid = np.asarray(gridpoints, dtype=float)
+    p, ps, pss = path(grid, 0), path(grid, 1), path(grid, 2)
+    z = np.zeros(p.shape[1])
+    c = np.array([inv_dyn_at(i, p[i], z, z) for i in range(len(grid))])
+    a = np.array([inv_dyn_at(i, p[i], z, ps[i]) for i in range(len(grid))]) - c
+    b = np.array([inv_dyn_at(i, p[i], ps[i], pss[i]) for i in range(len(grid))]) - c
+    return a, b, c + friction_at(ps)
+
+
+def _grid_torque_constraint(inv_dyn_at, tau_lim, friction_at, gridpoints):
+    """toppra LinearConstraint |tau| <= tau_lim with `torque_coefficients` (inverse dynamics per
+    gridpoint index: extra contact wrenches depend on where along the path one is; eq. 4's dry
+    friction instead of toppra's sign law)."""
     from toppra.constraint import DiscretizationType, LinearConstraint
     from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
@@ -125,17 +159,12 @@ def _grid_torque_constraint(inv_dyn_at, tau_lim, fs_coef, gridpoints):
             self.dof = tau_lim.shape[0]
             self.set_discretization_type(DiscretizationType.Interpolation)
             self.identical = True
-            self._format_string = "    Torque limit (per-gridpoint inverse dynamics)\n"
+            self._format_string = "    Torque limit (per-gridpoint inverse dynamics, eq. 4 dry friction)\n"
 
         def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
             if len(gridpoints) != len(grid) or np.any(np.asarray(gridpoints) != grid):
                 raise ValueError("GridTorqueConstraint evaluated on other gridpoints than built for")
-            p, ps, pss = path(gridpoints, 0), path(gridpoints, 1), path(gridpoints, 2)
-            z = np.zeros(self.dof)
-            c = np.array([inv_dyn_at(i, p[i], z, z) for i in range(len(grid))])
-            a = np.array([inv_dyn_at(i, p[i], z, ps[i]) for i in range(len(grid))]) - c
-            b = np.array([inv_dyn_at(i, p[i], ps[i], pss[i]) for i in range(len(grid))]) - c
-            c = c + fs_coef[None, :] * np.sign(ps)
+            a, b, c = torque_coefficients(inv_dyn_at, friction_at, path, gridpoints)
             F = np.vstack([np.eye(self.dof), -np.eye(self.dof)])
             g = np.concatenate([tau_lim[:, 1], -tau_lim[:, 0]])
             return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints, identical=True)
@@ -271,11 +300,10 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
     memo = None
     if torque_limits is not False:
         tlim = _limits_pair(act.u_max if torque_limits is None else torque_limits, n, "torque")
-        fs = act.u_d.copy() if friction else np.zeros(n)
+        fric = dry_friction(act.u_d if friction else np.zeros(n), c_r)
         if inv_dyn is not None:
             memo = _Memo(inv_dyn)
-            cons = tc.JointTorqueConstraint(memo, tlim, fs,
-                                            discretization_scheme=tc.DiscretizationType.Interpolation)
+            cons = _grid_torque_constraint(lambda i, q, qd, qdd: memo(q, qd, qdd), tlim, fric, gridpoints)
             how = "caller's inv_dyn"
         elif (others or reference.grasp) and robot.floating_base:
             split = WrenchSplit(robot, support, others, moment_length)
@@ -294,7 +322,7 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
                                               data=data)[1]
 
             memo = _Memo(inv_dyn_at)
-            cons = _grid_torque_constraint(memo, tlim, fs, gridpoints)
+            cons = _grid_torque_constraint(memo, tlim, fric, gridpoints)
             how = ("Pinocchio, base from support '%s' at rest, other contacts %s: reference wrenches + "
                    "least-squares share of the change" % (support, list(others)))
         elif others:
@@ -309,19 +337,20 @@ def _check_path_toppra(reference, robot, inv_dyn, *, support, others, friction, 
                 return np.array(pin.rnea(robot.model, data, qf, vf, af, fext))[robot.v_index]
 
             memo = _Memo(inv_dyn_at)
-            cons = _grid_torque_constraint(memo, tlim, fs, gridpoints)
+            cons = _grid_torque_constraint(memo, tlim, fric, gridpoints)
             how = f"Pinocchio RNEA, fixed base, contact wrenches {list(others)} as in the reference"
         else:
             memo = _Memo(support_inverse_dynamics(robot, support, placement))
-            cons = tc.JointTorqueConstraint(memo, tlim, fs,
-                                            discretization_scheme=tc.DiscretizationType.Interpolation)
+            cons = _grid_torque_constraint(lambda i, q, qd, qdd: memo(q, qd, qdd), tlim, fric, gridpoints)
             how = ("Pinocchio RNEA" if not robot.floating_base else
                    f"Pinocchio, base from support '{support}' held at rest, "
                    "support wrench from the base rows")
         families["torque"] = [cons]
         described["torque"] = {"source": "u_max" if torque_limits is None else "parameter",
                                "limits": dict(zip(robot.joint_names, tlim[:, 1].tolist())),
-                               "inverse_dynamics": how, "dry_friction_fs": bool(friction)}
+                               "inverse_dynamics": how, "dry_friction_fs": bool(friction),
+                               "dry_friction": ("2 u_d / pi atan(c_r qd) (eq. 4) at the optimized "
+                                                "speeds, added to c" if friction else "off")}
     if not families:
         raise UserError("check_path_toppra: every constraint family is disabled")
 
