@@ -243,7 +243,7 @@ def _rest_posture(robot, option):
 
 
 def _strip(tr: dict) -> dict:
-    return {k: v for k, v in tr.items() if k not in ("t", "q", "qd", "qdd", "jerk")}
+    return {k: v for k, v in tr.items() if k not in ("t", "q", "qd", "qdd", "jerk", "_held_joints")}
 
 
 def _transition_physics(robot, reference, tr, at: int, support, others, friction, c_r, tol):
@@ -258,6 +258,8 @@ def _transition_physics(robot, reference, tr, at: int, support, others, friction
                                 placement=placement, others=others, others_ref=others_ref,
                                 friction=friction, c_r=c_r, distribution="feasible", info=dist)
     out = summary(check_limits(ref, robot, tol=tol))
+    if "grasp_wrench" in dist:
+        out["grasp_wrench"] = dist.pop("grasp_wrench")
     if not others:
         out["wrenches"] = "support wrench from the base rows" if robot.floating_base else "none"
     elif robot.floating_base:
@@ -351,6 +353,8 @@ def post_process(reference, robot, options=None, *, robot_without_payload=None) 
         entry = {"factor": r.meta["retime"]["factor"], "requested_factor": float(f),
                  "duration": r.duration, "limits": check_limits(r, robot, tol=tol),
                  "jerk": check_jerk(r, jerk_limits, tol=tol, advisory=advisory)}
+        if "grasp_wrench" in r.meta["retime"]:
+            entry["grasp_wrench"] = r.meta["retime"]["grasp_wrench"]
         if "no_feasible_distribution" in r.meta["retime"]:
             entry["no_feasible_distribution"] = r.meta["retime"]["no_feasible_distribution"]
         entry["ok"] = bool(entry["limits"]["ok"] and entry["jerk"]["ok"])
@@ -492,6 +496,38 @@ def pin_log3(R):
     return pin.log3(np.asarray(R, dtype=float))
 
 
+def _hold_grasps(robot, reference, tr, at, support, limits, tol, targets):
+    """A carried object's second hands held on it during a transition (`grasps.hold_grasps`): the
+    arms follow the object, their ruckig ratios reported, not judged (like the held legs). Where
+    a hand cannot stay on the object, the transition is cut there (its physics is checked up to
+    that sample) and fails: ruckig's joint path would drop the object from that hand."""
+    from .grasps import hold_grasps
+    from .ruckig_checks import transition_check
+
+    placement = support_placement(robot, reference, at, support)
+    q, qd, qdd, info = hold_grasps(robot, support, placement, tr["q"], tr["qd"], tr["qdd"])
+    held = info["lost_at"] is None
+    m = len(q) if held else max(int(info["held_samples"]), 1)
+    arm_cols = sorted({robot.joint_index(j) for js in info["joints"].values() for j in js})
+    leg_cols = sorted({robot.joint_index(j) for c in (targets or {}) for j in
+                       ((tr.get("_held_joints") or {}).get(c, []))})
+    planned = [j for j in range(robot.n_joints) if j not in arm_cols and j not in leg_cols]
+    t = tr["t"][:m]
+    jerk, check = transition_check(robot, t, q[:m], qd[:m], qdd[:m], limits, tol, columns=planned)
+    _, arms = transition_check(robot, t, q[:m], qd[:m], qdd[:m], limits, tol, columns=arm_cols)
+    arms.pop("joint_position", None)
+    arms.pop("ok", None)
+    out = {"held": bool(held), "joints": info["joints"], "residual": info["residual"],
+           "design_limit_ratios": arms}
+    if not held:
+        out["lost_at_time"] = float(tr["t"][info["lost_at"]])
+        out["lost_error"] = info.get("lost_error")
+        out["note"] = ("the hand cannot stay on the object from this time: the transition's joint "
+                       "path leaves it there; physics checked on the samples before")
+    tr = {**tr, "t": t, "q": q[:m], "qd": qd[:m], "qdd": qdd[:m], "jerk": jerk, "check": check}
+    return out, tr
+
+
 def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk_limits, advisory,
                  verdict, robot_without_payload=None, payload=None):
     from .physics import hold_contacts
@@ -527,11 +563,19 @@ def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk
             legs.pop("joint_position", None)
             legs.pop("ok", None)
             closure_report = {"design_limit_ratios": legs}
-            tr.update(q=q, qd=qd, qdd=qdd, jerk=jerk, check=check)
+            tr.update(q=q, qd=qd, qdd=qdd, jerk=jerk, check=check,
+                      _held_joints={c: v["joints"] for c, v in closure.items()})
             stance["closure"] = {**closure, **closure_report}
+        carried = robot_without_payload is None or payload[key]
+        moved = robot if carried else robot_without_payload
+        grasp_closure = None
+        if tr["status"] == "ok" and moved.grasps and robot.floating_base:
+            grasp_closure, tr = _hold_grasps(moved, reference, tr, at, support, limits, opt.tol,
+                                             targets)
         entry = _strip(tr)
         entry["stance"] = stance
-        carried = robot_without_payload is None or payload[key]
+        if grasp_closure is not None:
+            entry["grasp_closure"] = grasp_closure
         entry["payload"] = {"carried": bool(carried), "robot": (
             "as given (no payload-free robot: the study's extra masses, if any, are in it)"
             if robot_without_payload is None else
@@ -541,7 +585,8 @@ def _transitions(reference, robot, opt, support, others, friction, c_r, dt, jerk
             entry["physics"] = _transition_physics(robot if carried else robot_without_payload,
                                                    reference, tr, at, support, held, friction, c_r,
                                                    opt.tol)
-            entry["ok"] = bool(tr["check"]["ok"] and entry["physics"]["ok"])
+            entry["ok"] = bool(tr["check"]["ok"] and entry["physics"]["ok"]
+                               and (grasp_closure is None or grasp_closure["held"]))
         else:
             entry["ok"] = False
         out[key] = entry
@@ -633,6 +678,15 @@ def _share_failures(verdict, where, entry) -> list:
                         "(first time given)")]
 
 
+def _grasp_failures(verdict, where, closure) -> list:
+    """The entry for a transition whose hand cannot stay on the carried object."""
+    if not closure or closure.get("held", True):
+        return []
+    return [_entry(verdict, where, "grasp closure", time=closure.get("lost_at_time"),
+                   note="a second hand cannot stay on the object from here (placement error "
+                        f"{closure.get('lost_error') or float('nan'):.2g}): the transition would drop it")]
+
+
 def _toppra_failures(tp) -> list:
     out = []
     for name, fam in tp.get("families", {}).items():
@@ -682,7 +736,8 @@ def collect_failures(report: dict) -> list:
             else:
                 found = (_kinematic_failures(verdict, f"{where}.check", tr.get("check", {}))
                          + _summary_failures(verdict, f"{where}.physics", tr.get("physics", {}))
-                         + _share_failures(verdict, f"{where}.physics", tr.get("physics", {})))
+                         + _share_failures(verdict, f"{where}.physics", tr.get("physics", {}))
+                         + _grasp_failures(verdict, f"{where}.grasp_closure", tr.get("grasp_closure")))
         elif verdict == "sequence_jerk":
             found = _kinematic_failures(verdict, "transitions.sequence_jerk", transitions["sequence_jerk"])
         elif verdict == "geometry":

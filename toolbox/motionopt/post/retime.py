@@ -76,11 +76,45 @@ def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), o
         if others_ref is None:
             raise UserError("a fixed-base motion with extra contacts needs their wrenches")
         other_wrenches = {c: np.asarray(others_ref[c]) for c in others}
-    other_wrenches.update({g: np.asarray(w, float) for g, w in (grasp or {}).items()})
+    if robot.grasps and robot.floating_base:
+        other_wrenches.update(_grasp_wrenches(robot, t, q, v, a, support, placement, other_wrenches,
+                                              grasp, friction, c_r, info))
+    else:
+        other_wrenches.update({g: np.asarray(w, float) for g, w in (grasp or {}).items()})
     return numeric.reference_from_joint_motion(
         robot, t, q, v, a, support=support if robot.floating_base else None,
         support_placement=placement, other_wrenches=other_wrenches or None,
         friction=friction, c_r=c_r, meta=meta)
+
+
+def _grasp_wrenches(robot, t, q, v, a, support, placement, wrenches, prefer, friction, c_r, info):
+    """Per sample, a carried object's grasp wrenches chosen within the joint limits
+    (`grasps.choose_grasp_wrench`, `prefer` = the reference's where given); counts into `info`."""
+    from ..dynamics.friction import joint_friction
+    from .grasps import choose_grasp_wrench, grasp_torque_map
+
+    names = list(robot.grasps)
+    act = robot.actuators
+    out = {g: np.zeros((len(q), 6)) for g in names}
+    counts = {"preferred": 0, "least_squares": 0, "minimax": 0}
+    bad = []
+    data = robot.new_data()
+    for k in range(len(q)):
+        qf, vf, af = full_state(robot, support, placement, q[k], v[k], a[k], data=data)
+        fr = joint_friction(v[k], act.u_v, act.u_d, c_r) if friction else np.zeros(robot.n_joints)
+        tau0, B = grasp_torque_map(robot, qf, vf, af, support, {c: w[k] for c, w in wrenches.items()},
+                                   names, fr, data=data)
+        pref = np.concatenate([prefer[g][k] for g in names]) if prefer else None
+        w, r, how = choose_grasp_wrench(robot, tau0, B, v[k], prefer=pref)
+        counts[how] += 1
+        if r > 1.0:
+            bad.append(k)
+        for i, g in enumerate(names):
+            out[g][k] = w[6 * i:6 * i + 6]
+    if info is not None:
+        info["grasp_wrench"] = {**counts, "no_wrench_within_limits": len(bad),
+                                "no_wrench_times": [float(t[k]) for k in bad[:20]]}
+    return out
 
 
 def retime_profile(reference, robot, t_rel, s, sd, sdd, *, support=None, others=None, friction=None,
@@ -178,6 +212,10 @@ def retime(reference, robot, factor: float | None = None, duration: float | None
     out = retime_profile(reference, robot, grid, s, f, 0.0, support=support, others=others,
                          friction=friction, c_r=c_r, moment_length=moment_length, meta={"retime": info},
                          distribution=distribution, info=dist)
+    grasp_info = dist.pop("grasp_wrench", None)
+    if grasp_info is not None:
+        info = {**info, "grasp_wrench": grasp_info}
+        out = out.with_meta(retime=info)
     if dist:
         info = {**info, "no_feasible_distribution": dist}
         out = out.with_meta(retime=info)
