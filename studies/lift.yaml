@@ -70,8 +70,12 @@ solver:
 post:
   rate: 200.0
   # holding 8 kg, the return to half-sitting at the default transition speed (half of qd_max,
-  # reached in 0.5 s) overloads arm_left_4 and tips the CoP out of the soles: return slower
-  checks: {transition_velocity_fraction: 0.25, transition_accel_time: 1.0}
+  # reached in 0.5 s) overloads arm_left_4 and tips the CoP out of the soles: return slower.
+  # The return is checked after the box is set down (from_end: false): ruckig's joint path to
+  # half_sitting takes the hands apart (held on the box, the right hand cannot stay on it from
+  # 0.885 s of 2.375 s; docs/post.md), so no return to that posture can keep the two-hand grasp
+  checks: {transition_velocity_fraction: 0.25, transition_accel_time: 1.0,
+           transition_payload: {from_end: false}}
 exports:
   formats: [csv, fmu2]
 simulate:               # played on the MuJoCo plant after the export (docs/simulate.md)

@@ -167,3 +167,47 @@ def test_unknown_post_check_is_a_one_line_error(tmp_path):
     assert proc.returncode != 0
     assert "post.checks.accel_limit: unknown post option (did you mean 'accel_limits'?)" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_post_stage_runs_again_alone(mini_kick_run, tmp_path, monkeypatch):
+    """`motionopt post POINT` re-checks a finished point from its saved files: post.json
+    rewritten, result.json / summary.json / summary.csv carry the new verdict, and the point stays
+    trusted (its checksums re-recorded); a folder that is not a finished point is a one-line error."""
+    import shutil
+
+    from motionopt import pipeline
+    from motionopt.post.commands import repost
+    from motionopt.study.store import StudyStore
+
+    _, out = mini_kick_run
+    store_dir = tmp_path / "store"
+    shutil.copytree(out, store_dir)
+    (point,) = [p for p in store_dir.iterdir() if (p / "reference.npz").is_file()]
+    before = json.loads((point / "post.json").read_text())
+    proc = _run(["post", str(point)], cwd=tmp_path)
+    assert proc.returncode == (0 if before["ok"] else 1), proc.stderr
+    assert proc.stdout.startswith(f"{point}: post {'ok' if before['ok'] else 'FAILED'}")
+    after = json.loads((point / "post.json").read_text())
+    assert after["verdict"] == before["verdict"] and after["ok"] == before["ok"]
+    assert StudyStore(store_dir).inspect(point.name).finished
+    assert _run(["status", str(store_dir)], cwd=tmp_path).returncode == 0
+
+    def failing(problem, config, post_cfg, ref, out_dir, summary):  # a check that now fails
+        real(problem, config, post_cfg, ref, out_dir, summary)
+        summary.update(post_ok=False, post_failure="toppra: planted")
+
+    real = pipeline._post
+    monkeypatch.setattr(pipeline, "_post", failing)
+    fields = repost(point)
+    assert fields == {"post_ok": False, "post_failure": "toppra: planted", "post_error": None}
+    state = StudyStore(store_dir).inspect(point.name)
+    assert state.finished and state.summary["post_ok"] is False
+    assert json.loads((point / "result.json").read_text())["post_failure"] == "toppra: planted"
+    import csv
+
+    (row,) = [r for r in csv.DictReader((store_dir / "summary.csv").open()) if r["hash"] == point.name]
+    assert (row["post_ok"], row["post_failure"]) == ("false", "toppra: planted")
+
+    bad = _run(["post", str(tmp_path)], cwd=tmp_path)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+    assert "not a finished point" in bad.stderr and "Traceback" not in bad.stderr

@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "motionopt.export.commands",
     "motionopt.dashboard.commands",
     "motionopt.simulate.commands",
+    "motionopt.post.commands",
 )
 
 

@@ -1,0 +1,109 @@
+"""`motionopt post POINT...`: the post-processing stage again on finished points, alone.
+
+Why: post checks improve with the toolbox more often than motions change, and a lift takes half
+an hour to optimize (a study's `post:` options are part of its point hash: changing them is a new
+point). The stage reads what the point saved
+(config.yaml, reference.npz), writes post.json, and updates the point's result.json and
+summary.json (with the checksums it vouches for) and the store's tables, so `status` and
+`compare` show the new verdict. argparse only at import.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "post", help="check finished points against the robot's limits again (post.json), without re-solving",
+        description="Re-run the post-processing stage (limits between points, toppra, retiming, "
+                    "ruckig transitions, geometry) on each POINT folder of a result store, from its "
+                    "config.yaml and reference.npz. Writes post.json and updates the point's "
+                    "result.json, summary.json and the store's summary tables. Exit 1 if a point's "
+                    "checks fail, 2 on an input error.",
+        epilog="Example: motionopt post runs/lift/1f52c27d7d13")
+    p.add_argument("points", nargs="+", metavar="POINT", help="point folder (runs/<study>/<hash>)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import sys
+    from pathlib import Path
+
+    failed = 0
+    for folder in map(Path, args.points):
+        summary = repost(folder, progress=sys.stderr)
+        if summary.get("post_error"):
+            print(f"{folder}: post not run: {summary['post_error']}")
+            failed += 1
+        elif summary.get("post_ok"):
+            print(f"{folder}: post ok: every check passes ({folder / 'post.json'})")
+        else:
+            print(f"{folder}: post FAILED: {summary.get('post_failure')} ({folder / 'post.json'})")
+            failed += 1
+    return 1 if failed else 0
+
+
+POST_FIELDS = ("post_ok", "post_failure", "post_error")
+
+
+def repost(folder, progress=None) -> dict:
+    """Post-process the finished point in `folder` again; returns its post fields."""
+    import json
+    from pathlib import Path
+
+    import yaml
+
+    from ..atomic import write_text_atomic
+    from ..checksums import folder_checksums, verify_beside
+    from ..errors import UserError
+    from ..phases import announce
+    from ..study.store import StudyStore
+
+    folder = Path(folder)
+    store, digest = StudyStore(folder.parent), folder.name
+    state = store.inspect(digest) if folder.is_dir() else None
+    if state is None or state.kind == "unfinished":
+        raise UserError("not a finished point folder of a result store (no summary.json: run "
+                        "`motionopt run` first)", source=str(folder))
+    if not state.finished:
+        raise UserError(f"corrupt point ({state.problem})", source=str(folder))
+    for name in ("config.yaml", "reference.npz", "result.json"):
+        if not (folder / name).is_file():
+            raise UserError(f"the point has no {name} (it did not reach the post stage)", source=str(folder))
+    with store.point_lock(digest) as got:
+        if not got:
+            raise UserError("a run is writing this point now; try again when it is done", source=str(folder))
+        config = yaml.safe_load((folder / "config.yaml").read_text(encoding="utf-8")) or {}
+        post_cfg = config.get("post") or {}
+        announce(progress, "post", f"{folder}: the robot and the problem of the point (from config.yaml)")
+        problem = _problem(config, progress)
+        from ..reference import Reference
+
+        verify_beside(folder / "reference.npz")
+        ref = Reference.load(folder / "reference.npz")
+        from ..phases import Phases
+        from ..pipeline import _post
+
+        fields: dict = {}
+        with Phases(progress)("post", f"{folder}: checks against the robot's limits (between the "
+                              "points, toppra, retiming, ruckig transitions from and to rest)"):
+            _post(problem, config, post_cfg, ref, folder, fields)
+        fields = {k: fields.get(k) for k in POST_FIELDS}
+        result = json.loads((folder / "result.json").read_text(encoding="utf-8"))
+        result.update(fields)
+        write_text_atomic(folder / "result.json", json.dumps(result, indent=2, default=float))
+        record = {**state.summary, **fields}
+        record["files"] = folder_checksums(folder)
+        store.write_summary(digest, record)
+        store.write_tables()
+    return fields
+
+
+def _problem(config: dict, progress):
+    """The point's problem as the pipeline built it (postures resolved the same way)."""
+    from ..posture import resolve_postures
+    from ..problem.build import build_problem
+
+    motion_config, _ = resolve_postures(config, progress)
+    return build_problem(motion_config)
