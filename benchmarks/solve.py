@@ -124,6 +124,8 @@ VARIANTS = {
            "ipopt": {"jacobian_approximation": "finite-difference-values",
                      "gradient_approximation": "finite-difference-values"}},
 }
+# issue 14's warm targets for the `exact` variant (compiled Functions cached), seconds
+WARM_TARGETS = {"kick": 2.0, "lift": 5.0, "throw": 8.0}
 FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
 
@@ -397,6 +399,13 @@ def main(argv=None) -> int:
             split = f"   stages {'+'.join(map(str, stages))}" if len(stages) > 1 else ""
             print(_row(rec, recs[variants[0]], recs.get("fd")) + f"   (load {load:.1f}){split}",
                   flush=True)
+        target = WARM_TARGETS.get(study)
+        if target and "solve" in recs.get("exact", {}):
+            rec = recs["exact"]
+            print(f"  warm target (issue 14): the exact solve <= {target:g} s: {rec['solve']:.2f} s "
+                  f"({rec['solve'] / target:.1f}x the target; {rec['status']}, {rec['iterations']} "
+                  f"iterations, {1000 * rec['solve'] / max(rec['iterations'], 1):.0f} ms each)"
+                  + ("" if rec["solve"] <= target else ": not met"))
         if "fd" in recs and "solve" in recs["fd"]:
             print("  fd/this: the finite-difference baseline's solve time over this variant's (same run)")
             fd = recs["fd"]
