@@ -27,6 +27,8 @@ def register(subparsers) -> None:
     p.add_argument("--friction", choices=("eq4", "coulomb", "none"), help="plant joint friction model")
     p.add_argument("--collision", choices=("soles", "meshes"),
                    help="ground contact of the soles only, or also the URDF collision meshes")
+    p.add_argument("--stabilizer", choices=("on", "off"),
+                   help="the balance stabilizer around the joint PD (default: on, docs/simulate.md)")
     p.add_argument("--hold", type=float, metavar="S", help="seconds simulated after the motion")
     p.add_argument("--plant-step", type=float, metavar="S", help="plant step (default 0.001 s)")
     p.add_argument("--control-rate", type=float, metavar="HZ", help="controller rate (default 1000 Hz)")
@@ -57,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
         robustness = list(dict.fromkeys(args.robustness))
     settings = settings_from(section, source=args.source, ground=args.ground, friction=args.friction,
                              collision=args.collision, hold=args.hold, plant_step=args.plant_step,
-                             control_rate=args.control_rate, robustness=robustness)
+                             control_rate=args.control_rate, robustness=robustness,
+                             stabilizer=None if args.stabilizer is None else args.stabilizer == "on")
     report = simulate_result(result, settings, out_dir=args.out, fmu=args.fmu)
     out = Path(args.out) if args.out else (result if result.is_dir() else result.parent)
     nominal = report["nominal"]

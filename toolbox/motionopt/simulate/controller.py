@@ -7,7 +7,8 @@ plant's joint servo evaluates the law at every plant step until the next command
 drive does, and integrates its damping implicitly (`simulate.plant.MujocoPlant.step`).
 
 Gains are per actuator type, in the `controller:` section of `models/<robot>/robot.yaml`
-(a key may also be a joint name, which overrides its type), and a study may override them
+(a key may also be a joint name, which overrides its type; the key `stabilizer` holds the
+balance stabilizer's gains, `simulate.stabilizer`), and a study may override them
 (`simulate.gains`). A joint without gains gets the documented default below. One `command` call:
 the master owns time, delays and the plant.
 """
@@ -25,6 +26,8 @@ from ..errors import UserError
 # of DEFAULT_ERROR_AT_U_MAX rad (or m), and kd = kp * DEFAULT_KD_TIME (a 50 ms velocity horizon).
 DEFAULT_ERROR_AT_U_MAX = 0.15
 DEFAULT_KD_TIME = 0.05
+# the key of `controller:` that holds the stabilizer's gains (simulate.stabilizer), not a joint's
+STABILIZER_KEY = "stabilizer"
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,7 @@ def controller_gains(robot, overrides: dict | None = None) -> tuple[JointPD, dic
         raise doc.error(("controller",), "must be a mapping actuator-type or joint -> {kp, kd}")
     types = _joint_types(doc.data or {}, robot.joint_names)
     known = set(types.values()) | set(robot.joint_names)
+    section = {k: v for k, v in section.items() if k != STABILIZER_KEY}
     for key, entry in section.items():
         if key not in known:
             from ..errors import did_you_mean

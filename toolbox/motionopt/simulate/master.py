@@ -5,9 +5,12 @@ controller):
 
 * source: `start(t0) -> Setpoint`, `step(h) -> Setpoint` (outputs after advancing by h), `close()`
   (`simulate.sources`);
-* controller: `command(setpoint, q, qd) -> u_cmd` (`simulate.controller.JointPD`);
+* controller: `command(setpoint, q, qd) -> u_cmd` (`simulate.controller.JointPD`); a controller
+  with `measures = True` is called `command(setpoint, q, qd, measurement)` instead
+  (`simulate.stabilizer.Stabilizer`);
 * plant: `dt`, `reset(q, qd, base_pose, base_twist, t0)`, `joint_state() -> (q, qd)`,
-  `step(u_cmd) -> sample` (`simulate.plant.MujocoPlant`).
+  `step(u_cmd) -> sample` (`simulate.plant.MujocoPlant`), and `measure() -> measurement` for
+  controllers that ask for one.
 
 Every control period (a whole number of plant steps) the master reads the encoders, asks the
 controller for a command from the source's current outputs, and holds it over the plant steps
@@ -81,10 +84,16 @@ def cosimulate(source, controller, plant, *, initial: dict, duration: float, con
     started = last = _time.perf_counter()
     setpoint = source.start(t0)
     line: deque | None = None
+    measures = bool(getattr(controller, "measures", False))
+    if measures and hasattr(controller, "reset"):
+        controller.reset()
     try:
         for k in range(-n_settle, n_control):
             q, qd = plant.joint_state()
-            command = controller.command(setpoint, q, qd)
+            if measures:
+                command = controller.command(setpoint, q, qd, plant.measure())
+            else:
+                command = controller.command(setpoint, q, qd)
             if n_delay and line is None:
                 line = deque([command] * n_delay)
             for i in range(n_sub):

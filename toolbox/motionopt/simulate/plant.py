@@ -6,7 +6,8 @@ locked joints baked into their bodies, one box per contact sole (the `robot.yaml
 ground plane with the contact's mu, the study's extra masses and carried object, joint friction
 and motor saturation. Nothing is parsed or rewritten as XML text.
 
-The plant's interface is three calls (`reset`, `step`, `joint_state`): the co-simulation master
+The plant's interface is three calls (`reset`, `step`, `joint_state`), and `measure` (base,
+centre of mass, sole wrenches) for a controller that asks for it: the co-simulation master
 (`simulate.master`) never touches MuJoCo, so another plant (an FMU) can take its place.
 
 Conventions at the interface are Pinocchio's: joint vectors in `robot.joint_names` order, base
@@ -219,6 +220,22 @@ class PlantSample:
             moment = _cross(r, f).sum(axis=0)
             wrenches[c] = np.concatenate([R.T @ f.sum(axis=0), R.T @ moment])
         return wrenches, float(np.abs(f_normal[~claimed]).sum())
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """The plant's sensors for a controller that needs more than the encoders
+    (`MujocoPlant.measure`): t [s]; base_pose (7,) and base_twist (6,), Pinocchio conventions;
+    com, com_velocity (3,) world [m, m/s]; wrenches: contact -> (6,) ground-on-robot wrench in the
+    contact frame; sole_poses: contact -> (4, 4) world placement of the contact frame."""
+
+    t: float
+    base_pose: np.ndarray
+    base_twist: np.ndarray
+    com: np.ndarray
+    com_velocity: np.ndarray
+    wrenches: dict
+    sole_poses: dict
 
 
 # ---- small rigid-body helpers (numpy, quaternions w-first as MuJoCo) -----------------------------
@@ -571,6 +588,25 @@ class MujocoPlant:
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.data
         return d.qpos[self.qpos_index].copy(), d.qvel[self.dof_index].copy()
+
+    def measure(self) -> "Measurement":
+        """What a humanoid's sensors give a balance controller now: the base pose and twist
+        (IMU and odometry), the centre of mass and its velocity (a kinematic estimator) and each
+        sole's ground wrench (foot force/torque sensors). The positions and contact forces are
+        those MuJoCo computed at the last step's start (one plant step old, as a sensor sample);
+        the base pose and twist are current."""
+        import mujoco
+
+        m, d = self.model, self.data
+        mujoco.mj_subtreeVel(m, d)
+        root = 1 if self.free else 0
+        sample = PlantSample(self, float(d.time), d.qpos.copy(), d.qvel.copy(), d.qacc, None, None,
+                             None, (d.geom_xpos[self._sole_index].copy(),
+                                    d.geom_xmat[self._sole_index].copy()),
+                             self._ground_contacts(), d.subtree_com[root].copy())
+        return Measurement(t=sample.t, base_pose=sample.base_pose, base_twist=sample.base_twist,
+                           com=sample.com, com_velocity=d.subtree_linvel[root].copy(),
+                           wrenches=sample.wrenches, sole_poses=sample.sole_poses)
 
     def saturate(self, u_cmd: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Motor torque after the voltage line and the torque box, and which limit acted

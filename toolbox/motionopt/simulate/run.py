@@ -25,6 +25,7 @@ SETTINGS_DEFAULTS = {
     "source": "auto", "plant_step": 0.001, "control_rate": 1000.0, "settle": 0.5, "hold": 1.0,
     "ground": "default", "friction": "eq4", "collision": "soles", "gains": {},
     "record_rate": None, "robustness": [], "tolerances": {}, "stop_on_fall": True,
+    "stabilizer": True,
 }
 # what the plant leaves out, said in simulate.json
 NOT_SIMULATED = {
@@ -250,6 +251,8 @@ def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, f
     weight = plant.total_mass() * float(np.linalg.norm(plant.model.opt.gravity))
     metrics = evaluate(trace, ref, robot, tolerances=tol, targets=targets_of(inputs.config, ref),
                        supports=supports, t_end=float(ref.t[-1]), weight=weight)
+    if getattr(controller, "measures", False):
+        metrics["stabilizer_offset_max"] = float(controller.offset_max)
     metrics["timing"] = {"wall_seconds": round(trace.wall_seconds, 3),
                          "simulated_seconds": float(trace.t[-1] - trace.t[0]) if len(trace.t) > 1 else 0.0,
                          "plant_steps": trace.plant_steps}
@@ -296,6 +299,11 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     print(f"simulate {inputs.label}: {inputs.reference.duration:.2f} s motion + {settings['hold']:g} s "
           f"hold, source {what}, plant step {settings['plant_step'] * 1e3:g} ms", file=say, flush=True)
     controller, origin = controller_gains(robot, settings.get("gains") or {})
+    joint_pd = controller
+    if settings.get("stabilizer") and robot.floating_base and robot.contacts:
+        from .stabilizer import Stabilizer, stabilizer_gains
+
+        controller = Stabilizer(joint_pd, robot, inputs.reference, stabilizer_gains(robot))
     trace, nominal, plant = play(inputs, robot, settings, fmu=chosen, progress=say, controller=controller)
     print(f"simulate {inputs.label}: nominal: {nominal['verdict']}"
           + ("" if nominal["passed"] else f" ({'; '.join(nominal['failures'])})"), file=say, flush=True)
@@ -318,8 +326,10 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
                   "c_r": plant.options.c_r, "collision": plant.options.collision,
                   "total_mass": plant.total_mass(),
                   "not_simulated": NOT_SIMULATED[plant.options.collision]},
-        "controller": {"rate": float(settings["control_rate"]), "hold": float(settings["hold"]),
-                       "gains": {j: {"kp": float(controller.kp[i]), "kd": float(controller.kd[i]),
+        "controller": {"kind": "joint PD + stabilizer" if controller is not joint_pd else "joint PD",
+                       "rate": float(settings["control_rate"]), "hold": float(settings["hold"]),
+                       "stabilizer": _stabilizer_report(controller, joint_pd, nominal),
+                       "gains": {j: {"kp": float(joint_pd.kp[i]), "kd": float(joint_pd.kd[i]),
                                      "from": origin[j]} for i, j in enumerate(robot.joint_names)}},
         "verdict": nominal["verdict"],
         "passed": nominal["passed"],
@@ -342,6 +352,17 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
         sim.save(out / "simulated.npz")
         write_json(out / "simulate.json", report)
     return report
+
+
+def _stabilizer_report(controller, joint_pd, nominal: dict) -> dict:
+    """simulate.json's `controller.stabilizer`: off, or its gains and the largest joint offset it
+    commanded on the nominal plant (`stabilizer_offset_max` in each run's metrics)."""
+    if controller is joint_pd:
+        return {"enabled": False}
+    from dataclasses import asdict
+
+    return {"enabled": True, "law": "CoM feedback through the support legs (simulate.stabilizer)",
+            "gains": asdict(controller.gains), "offset_max": nominal.get("stabilizer_offset_max")}
 
 
 def summary_of(report: dict) -> dict:

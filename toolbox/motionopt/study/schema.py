@@ -665,6 +665,7 @@ class Simulate(Model):
     friction: Literal["eq4", "coulomb", "none"] = "eq4"
     collision: Literal["soles", "meshes"] = "soles"
     gains: Map(Map(NonNegative)) = Field(default_factory=lambda: FrozenDict())  # type or joint -> {kp, kd}
+    stabilizer: Bool = True           # the balance stabilizer around the joint PD (simulate/stabilizer.py)
     record_rate: Optional[Positive] = None  # simulated.npz rate (default: the control rate)
     robustness: tuple[Name, ...] = ()
     tolerances: SimulateTolerances = SimulateTolerances()

@@ -1,0 +1,224 @@
+"""A balance stabilizer around the joint PD: the way a humanoid plays a reference on its floor.
+
+A joint PD holds the posture relative to the feet; nothing holds the robot relative to the ground.
+On a compliant floor the whole robot then tips about its soles, slowly, until the centre of
+pressure reaches an edge (docs/simulate.md). A real humanoid (HRP-2, Talos) plays its motions
+through a stabilizer that measures where its centre of mass and its ground forces are and moves
+the legs to put them back. This one is a centre-of-mass feedback through the support legs:
+
+    dc   = -(k_com (c - c_ref) + d_com (cd - cd_ref))       horizontal, world; |dc| <= max_shift
+    dphi = z x dc / h                                        h: CoM height above the support point o
+    dq_legs = -J_leg^+ J_base v(dphi about o)                each support leg, feet kept in place
+
+c, cd: measured centre of mass and its velocity (`MujocoPlant.measure`); c_ref, cd_ref: the
+reference's at the setpoint's time; o: the mean of the loaded support soles' origins (the
+reference's supports at that time, in the reference posture). The correction dq is the joint
+motion of the support legs that turns the body above the feet by dphi about o (a first-order
+inverse kinematics at the setpoint: the feet stay, the base turns), which shifts the centre of
+mass by dc. The PD then tracks q_ref + dq; feed-forward torque and qd_ref are unchanged. With a
+zero error the command is the plain PD's, exactly.
+
+The measured CoP / ZMP is not fed back: on the ground it is where the centre of mass and its
+acceleration put it, so holding the centre of mass on its reference holds the CoP on the
+reference's (the report measures both). Gains: robot.yaml `controller: stabilizer:`
+(DEFAULT_GAINS otherwise); on/off: the study's `simulate.stabilizer`.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_right
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ..errors import UserError
+from .controller import JointCommand
+
+
+@dataclass(frozen=True)
+class StabilizerGains:
+    """k_com [-]: CoM shift per metre of CoM error; d_com [s]: per m/s of CoM velocity error;
+    max_shift [m]: the largest CoM shift asked for; support_force [-]: a reference contact is a
+    support while it carries more than this fraction of the robot's weight."""
+
+    k_com: float = 2.0
+    d_com: float = 0.2
+    max_shift: float = 0.05
+    support_force: float = 0.05
+
+
+DEFAULT_GAINS = StabilizerGains()
+GAIN_NAMES = tuple(f.name for f in fields(StabilizerGains))
+
+
+def gains_from(entry, error) -> StabilizerGains:
+    """StabilizerGains from a mapping (robot.yaml `controller: stabilizer:`); error(sub, msg) makes
+    the UserError naming the field."""
+    if entry is None:
+        return DEFAULT_GAINS
+    if not isinstance(entry, dict):
+        raise error((), f"expected a mapping of {', '.join(GAIN_NAMES)}")
+    values = {}
+    for key, value in entry.items():
+        if key not in GAIN_NAMES:
+            raise error((key,), f"unknown stabilizer gain '{key}' (allowed: {', '.join(GAIN_NAMES)})")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) \
+                or value < 0:
+            raise error((key,), f"expected a number >= 0, got {value!r}")
+        values[key] = float(value)
+    return StabilizerGains(**values)
+
+
+def stabilizer_gains(robot) -> StabilizerGains:
+    """The gains of robot.yaml `controller: stabilizer:` (DEFAULT_GAINS for those not given)."""
+    from pathlib import Path
+
+    from ..yamlio import load_yaml
+    from .controller import STABILIZER_KEY
+
+    doc = load_yaml(Path(robot.source) / "robot.yaml", what="robot file")
+    section = (doc.data or {}).get("controller") or {}
+    entry = section.get(STABILIZER_KEY) if isinstance(section, dict) else None
+    return gains_from(entry, lambda sub, msg: doc.error(("controller", STABILIZER_KEY) + sub, msg))
+
+
+def com_shift(gains: StabilizerGains, error: np.ndarray, rate_error: np.ndarray) -> np.ndarray:
+    """The law's CoM shift (2,) [m] from the horizontal CoM error [m] and its rate [m/s]."""
+    shift = -(gains.k_com * np.asarray(error, float) + gains.d_com * np.asarray(rate_error, float))
+    norm = float(np.hypot(*shift))
+    if norm > gains.max_shift:
+        shift = shift * (gains.max_shift / norm)
+    return shift
+
+
+def body_rotation(shift: np.ndarray, height: float) -> np.ndarray:
+    """The world rotation vector (3,) [rad] that moves a point `height` above the pivot by the
+    horizontal `shift` (small angles: dphi x (0, 0, h) = (dx, dy, 0))."""
+    return np.array([-shift[1] / height, shift[0] / height, 0.0])
+
+
+class _Track:
+    """The reference quantities the stabilizer compares with, interpolated linearly in time and
+    held outside the motion: CoM, its velocity, and each contact's normal force."""
+
+    def __init__(self, reference):
+        self.grid = list(map(float, reference.t))
+        com = np.asarray(reference.com, float)
+        rate = np.gradient(com, reference.t, axis=0) if len(reference.t) > 1 else np.zeros_like(com)
+        self.contacts = list(reference.wrenches)
+        normal = [np.asarray(reference.wrenches[c], float)[:, 2:3] for c in self.contacts]
+        self.table = np.hstack([com, rate, *normal]) if normal else np.hstack([com, rate])
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, dict]:
+        grid, table = self.grid, self.table
+        if len(grid) == 1 or t <= grid[0]:
+            row = table[0]
+        elif t >= grid[-1]:
+            row = table[-1]
+        else:
+            k = bisect_right(grid, t) - 1
+            s = (t - grid[k]) / (grid[k + 1] - grid[k])
+            row = table[k] + s * (table[k + 1] - table[k])
+        return row[0:3], row[3:6], {c: float(row[6 + i]) for i, c in enumerate(self.contacts)}
+
+
+class Stabilizer:
+    """The joint PD `inner` with the CoM feedback above (module docstring). `reference` is the
+    motion the source plays (its CoM, base pose and contact forces); `robot` the Pinocchio model.
+    Stateless between calls; `last_offset` keeps the largest |dq| commanded (simulate.json)."""
+
+    measures = True
+
+    def __init__(self, inner, robot, reference, gains: StabilizerGains = DEFAULT_GAINS):
+        import pinocchio as pin
+
+        if not robot.floating_base:
+            raise UserError("the stabilizer needs a free-floating base (this robot is fixed)",
+                            field="simulate.stabilizer")
+        self.inner, self.robot, self.gains = inner, robot, gains
+        self.kp, self.kd = inner.kp, inner.kd
+        self._track = _Track(reference)
+        self._base = _BaseTrack(reference)
+        self._data = robot.new_data()
+        self._pin = pin
+        self._weight = robot.total_mass * float(np.linalg.norm(robot.model.gravity.linear))
+        joint_of_v = {int(v): j for j, v in enumerate(robot.v_index)}
+        self._legs = {}
+        for c in self._track.contacts:
+            contact = robot.contacts[c]
+            parent = robot.model.frames[contact.frame_id].parentJoint
+            cols, joints = [], []
+            for jid in robot.model.supports[parent]:
+                jm = robot.model.joints[jid]
+                for v in range(jm.idx_v, jm.idx_v + jm.nv):
+                    if v in joint_of_v:
+                        cols.append(v)
+                        joints.append(joint_of_v[v])
+            self._legs[c] = (contact.frame_id, np.array(cols, int), np.array(joints, int))
+        self.reset()
+
+    def reset(self) -> None:
+        self.offset_max = 0.0
+
+    def supports(self, t: float) -> list[str]:
+        """The reference's loaded contacts at t."""
+        _, _, normal = self._track.at(t)
+        return [c for c, f in normal.items() if f > self.gains.support_force * self._weight]
+
+    def offsets(self, setpoint, measurement) -> np.ndarray:
+        """The joint correction dq (n,) of the law at this setpoint and measurement."""
+        dq = np.zeros(self.robot.n_joints)
+        supports = self.supports(setpoint.t)
+        if not supports:
+            return dq
+        c_ref, cd_ref, _ = self._track.at(setpoint.t)
+        shift = com_shift(self.gains, (measurement.com - c_ref)[:2],
+                          (measurement.com_velocity - cd_ref)[:2])
+        if not np.any(shift):
+            return dq
+        pin, model, data = self._pin, self.robot.model, self._data
+        base = self._base.at(setpoint.t)
+        q = self.robot.configuration(setpoint.q, base)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        pivot = np.mean([data.oMf[self._legs[c][0]].translation for c in supports], axis=0)
+        com = pin.centerOfMass(model, data, q, False)
+        dphi = body_rotation(shift, float(com[2] - pivot[2]))
+        R = pin.Quaternion(base[6], base[3], base[4], base[5]).toRotationMatrix()
+        v_base = np.concatenate([R.T @ np.cross(dphi, base[:3] - pivot), R.T @ dphi])
+        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for c in supports:
+            fid, cols, joints = self._legs[c]
+            J = pin.getFrameJacobian(model, data, fid, frame)
+            dq[joints] = -np.linalg.lstsq(J[:, cols], J[:, :6] @ v_base, rcond=None)[0]
+        return dq
+
+    def command(self, setpoint, q: np.ndarray, qd: np.ndarray, measurement) -> JointCommand:
+        """The inner PD's command with the support legs' setpoints moved by the law's dq."""
+        base = self.inner.command(setpoint, q, qd)
+        dq = self.offsets(setpoint, measurement)
+        if not np.any(dq):
+            return base
+        self.offset_max = max(self.offset_max, float(np.max(np.abs(dq))))
+        return JointCommand(tau=base.tau, q=base.q + dq, qd=base.qd, kp=base.kp, kd=base.kd)
+
+
+class _BaseTrack:
+    """The reference's base pose at t (position linear, quaternion normalised lerp), held outside."""
+
+    def __init__(self, reference):
+        self.grid = list(map(float, reference.t))
+        self.pose = np.asarray(reference.base_pose, float)
+
+    def at(self, t: float) -> np.ndarray:
+        grid, pose = self.grid, self.pose
+        if len(grid) == 1 or t <= grid[0]:
+            return pose[0]
+        if t >= grid[-1]:
+            return pose[-1]
+        k = bisect_right(grid, t) - 1
+        s = (t - grid[k]) / (grid[k + 1] - grid[k])
+        a, b = pose[k], pose[k + 1]
+        qa, qb = a[3:], b[3:] if a[3:] @ b[3:] >= 0 else -b[3:]
+        quat = (1 - s) * qa + s * qb
+        return np.concatenate([(1 - s) * a[:3] + s * b[:3], quat / np.linalg.norm(quat)])
