@@ -231,13 +231,18 @@ def test_voltage_line_limits_the_no_load_speed(rotor):
     assert sample.saturation[0] == SATURATION_VOLTAGE
 
 
-def test_fmu_and_reference_driven_loops_agree(tmp_path, mini_biped, good):
+@pytest.mark.parametrize("stabilized", [False, True], ids=["joint_pd", "stabilizer"])
+def test_fmu_and_reference_driven_loops_agree(tmp_path, mini_biped, good, stabilized):
     """The same loop driven by the exported FMI 2 and FMI 3 FMUs (fmpy) and by the reference
-    itself: setpoints and plant states agree to 1e-9."""
+    itself: setpoints and plant states agree to 1e-9, with the joint PD alone and with the
+    stabilizer (which reads the plant's measurements)."""
     from motionopt.export import export_reference
+    from motionopt.simulate.stabilizer import Stabilizer
 
     fmus = export_reference(good, tmp_path, ["fmu2", "fmu3"], name="lift")
     ctrl, _ = controller_gains(mini_biped)
+    if stabilized:
+        ctrl = Stabilizer(ctrl, mini_biped, good)
     init = {"q": good.q[0], "qd": good.qd[0], "base_pose": good.base_pose[0], "base_twist": good.base_twist[0]}
 
     def run(source):
@@ -279,18 +284,35 @@ def test_good_reference_passes_and_is_saved(tmp_path, mini_biped, good):
     assert saved["verdict"] == "stays up" and saved["source"]["kind"] == "reference"
 
 
-def test_swing_foot_through_the_floor_fails(tmp_path, mini_biped, stance):
+ON_OFF = pytest.mark.parametrize("stabilizer", [True, False], ids=["stabilizer", "joint_pd"])
+
+
+@ON_OFF
+def test_swing_foot_through_the_floor_fails(tmp_path, mini_biped, stance, stabilizer):
     bad = foot_lift(mini_biped, stance=stance, duration=0.8, through_floor=True)
-    report = _verdict(tmp_path, bad, "floor")
+    report = _verdict(tmp_path, bad, "floor", stabilizer=stabilizer)
     assert not report["passed"]
     assert "left_foot" in report["nominal"]["unplanned_contacts"]
     assert any("through the floor" in f for f in report["failures"])
 
 
-def test_halved_feed_forward_falls(tmp_path, good):
+@ON_OFF
+def test_halved_feed_forward_falls(tmp_path, good, stabilizer):
+    """The stabilizer moves the CoM horizontally; it does not hold up legs whose feed-forward is
+    half what they need."""
     half = dataclasses.replace(good, tau=0.5 * good.tau)
-    report = _verdict(tmp_path, half, "half", hold=1.5)
+    report = _verdict(tmp_path, half, "half", hold=1.5, stabilizer=stabilizer)
     assert report["verdict"] == "falls" and not report["passed"]
+
+
+def test_simulate_json_names_the_controller(tmp_path, good):
+    on = _verdict(tmp_path, good, "on")
+    assert on["controller"]["kind"] == "joint PD + stabilizer"
+    assert on["controller"]["stabilizer"]["enabled"] and on["controller"]["stabilizer"]["gains"]["k_com"] > 0
+    assert 0 < on["controller"]["stabilizer"]["offset_max"] < 0.05
+    off = _verdict(tmp_path, good, "off", stabilizer=False)
+    assert off["controller"]["kind"] == "joint PD" and off["controller"]["stabilizer"] == {"enabled": False}
+    assert "stabilizer_offset_max" not in off["nominal"]
 
 
 def test_robustness_variants_are_listed(tmp_path, good):

@@ -47,3 +47,6 @@ controller:
   torso: {kp: 360.0, kd: 18.0}
   arm:   {kp: 240.0, kd: 12.0}
   forearm_slide: {kp: 2000.0, kd: 100.0}
+  # the balance stabilizer (simulate.stabilizer, docs/simulate.md): CoM shift per m of CoM error,
+  # per m/s of CoM velocity error [s], the largest shift [m], support threshold (share of weight)
+  stabilizer: {k_com: 2.0, d_com: 0.2, max_shift: 0.05, support_force: 0.05}

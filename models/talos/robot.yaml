@@ -90,3 +90,6 @@ controller:
   wrist_6_7:      {kp: 44.0,   kd: 2.2}
   head_pitch:     {kp: 53.0,   kd: 2.7}
   head_yaw:       {kp: 27.0,   kd: 1.3}
+  # the balance stabilizer (simulate.stabilizer, docs/simulate.md): CoM shift per m of CoM error,
+  # per m/s of CoM velocity error [s], the largest shift [m], support threshold (share of weight)
+  stabilizer: {k_com: 2.0, d_com: 0.2, max_shift: 0.05, support_force: 0.05}
