@@ -33,7 +33,7 @@ def _measured(reference, k: int, com_error=(0.0, 0.0), rate_error=(0.0, 0.0)) ->
     return Measurement(t=float(reference.t[k]), base_pose=reference.base_pose[k],
                        base_twist=np.zeros(6),
                        com=reference.com[k] + np.array([*com_error, 0.0]),
-                       com_velocity=rate + np.array([*rate_error, 0.0]), wrenches={}, sole_poses={})
+                       com_velocity=rate + np.array([*rate_error, 0.0]))
 
 
 def _com_after(robot, reference, k: int, q: np.ndarray) -> np.ndarray:

@@ -226,16 +226,26 @@ class PlantSample:
 class Measurement:
     """The plant's sensors for a controller that needs more than the encoders
     (`MujocoPlant.measure`): t [s]; base_pose (7,) and base_twist (6,), Pinocchio conventions;
-    com, com_velocity (3,) world [m, m/s]; wrenches: contact -> (6,) ground-on-robot wrench in the
-    contact frame; sole_poses: contact -> (4, 4) world placement of the contact frame."""
+    com, com_velocity (3,) world [m, m/s]; `wrenches` (contact -> (6,) ground-on-robot wrench in
+    the contact frame) and `sole_poses` (contact -> (4, 4) world placement of the contact frame),
+    computed on first use from `contacts` (a PlantSample) or given directly."""
 
     t: float
     base_pose: np.ndarray
     base_twist: np.ndarray
     com: np.ndarray
     com_velocity: np.ndarray
-    wrenches: dict
-    sole_poses: dict
+    contacts: object = None
+    given_wrenches: dict | None = None
+    given_sole_poses: dict | None = None
+
+    @property
+    def wrenches(self) -> dict:
+        return self.given_wrenches if self.contacts is None else self.contacts.wrenches
+
+    @property
+    def sole_poses(self) -> dict:
+        return self.given_sole_poses if self.contacts is None else self.contacts.sole_poses
 
 
 # ---- small rigid-body helpers (numpy, quaternions w-first as MuJoCo) -----------------------------
@@ -605,8 +615,7 @@ class MujocoPlant:
                                     d.geom_xmat[self._sole_index].copy()),
                              self._ground_contacts(), d.subtree_com[root].copy())
         return Measurement(t=sample.t, base_pose=sample.base_pose, base_twist=sample.base_twist,
-                           com=sample.com, com_velocity=d.subtree_linvel[root].copy(),
-                           wrenches=sample.wrenches, sole_poses=sample.sole_poses)
+                           com=sample.com, com_velocity=d.subtree_linvel[root].copy(), contacts=sample)
 
     def saturate(self, u_cmd: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Motor torque after the voltage line and the torque box, and which limit acted

@@ -185,12 +185,15 @@ class Stabilizer:
         com = pin.centerOfMass(model, data, q, False)
         dphi = body_rotation(shift, float(com[2] - pivot[2]))
         R = pin.Quaternion(base[6], base[3], base[4], base[5]).toRotationMatrix()
-        v_base = np.concatenate([R.T @ np.cross(dphi, base[:3] - pivot), R.T @ dphi])
+        arm = base[:3] - pivot
+        turn = np.array([dphi[1] * arm[2] - dphi[2] * arm[1], dphi[2] * arm[0] - dphi[0] * arm[2],
+                         dphi[0] * arm[1] - dphi[1] * arm[0]])
+        v_base = np.concatenate([R.T @ turn, R.T @ dphi])
         frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         for c in supports:
             fid, cols, joints = self._legs[c]
             J = pin.getFrameJacobian(model, data, fid, frame)
-            dq[joints] = -np.linalg.lstsq(J[:, cols], J[:, :6] @ v_base, rcond=None)[0]
+            dq[joints] = -_solve(J[:, cols], J[:, :6] @ v_base)
         return dq
 
     def command(self, setpoint, q: np.ndarray, qd: np.ndarray, measurement) -> JointCommand:
@@ -201,6 +204,17 @@ class Stabilizer:
             return base
         self.offset_max = max(self.offset_max, float(np.max(np.abs(dq))))
         return JointCommand(tau=base.tau, q=base.q + dq, qd=base.qd, kp=base.kp, kd=base.kd)
+
+
+def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with A x = b: an LU solve for a 6-joint leg, least squares for other legs or a singular
+    one (a straight knee)."""
+    if A.shape[0] == A.shape[1]:
+        try:
+            return np.linalg.solve(A, b)
+        except np.linalg.LinAlgError:
+            pass
+    return np.linalg.lstsq(A, b, rcond=None)[0]
 
 
 class _BaseTrack:
