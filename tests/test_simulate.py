@@ -312,7 +312,11 @@ def test_simulate_json_names_the_controller(tmp_path, good):
     assert 0 < on["controller"]["stabilizer"]["offset_max"] < 0.05
     off = _verdict(tmp_path, good, "off", stabilizer=False)
     assert off["controller"]["kind"] == "joint PD" and off["controller"]["stabilizer"] == {"enabled": False}
-    assert "stabilizer_offset_max" not in off["nominal"]
+    assert off["nominal"]["servo"]["offset_max"] == 0.0
+    assert off["nominal"]["servo"]["max"] == pytest.approx(off["nominal"]["tracking"]["max"], abs=1e-12)
+    servo, tracking = on["nominal"]["servo"], on["nominal"]["tracking"]
+    # q_ref - q = (q_cmd - q) + (q_ref - q_cmd): the tracking error is at most servo + offset
+    assert tracking["max"] <= servo["max"] + servo["offset_max"] + 1e-12
 
 
 def test_robustness_variants_are_listed(tmp_path, good):

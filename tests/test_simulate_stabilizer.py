@@ -86,7 +86,6 @@ def test_zero_error_gives_the_plain_pd_command(mini_biped, good):
         command = stab.command(setpoint, good.q[k], good.qd[k], _measured(good, k))
         for name in ("tau", "q", "qd", "kp", "kd"):
             assert np.array_equal(getattr(command, name), getattr(plain, name)), name
-    assert stab.offset_max == 0.0
 
 
 def test_no_support_no_correction_and_the_shift_is_bounded(mini_biped, good):

@@ -85,8 +85,6 @@ def cosimulate(source, controller, plant, *, initial: dict, duration: float, con
     setpoint = source.start(t0)
     line: deque | None = None
     measures = bool(getattr(controller, "measures", False))
-    if measures and hasattr(controller, "reset"):
-        controller.reset()
     try:
         for k in range(-n_settle, n_control):
             q, qd = plant.joint_state()

@@ -3,7 +3,8 @@
 * stays up / falls: the base height more than `fall_height` below the reference's, or its z axis
   tilted more than `fall_tilt` from the reference's, is a fall (first time recorded);
 * joint tracking error q_ref - q over the motion (max with joint and time, RMS, per joint), and
-  its largest value while settling and holding;
+  its largest value while settling and holding; the servo's error q_cmd - q apart, and the
+  largest offset q_cmd - q_ref a stabilizer commanded;
 * task errors: frames of the study's body targets (body_position, body_orientation,
   body_velocity constraints and solved-posture targets) at their instants, plant vs reference;
 * supports: slip (horizontal drift of the sole frame), rotation about the normal, lift (rise of
@@ -99,6 +100,8 @@ def evaluate(trace, reference, robot, *, tolerances: dict, targets=(), supports=
         "base": {"height_drop_max": float(dev[:, 0].max()), "tilt_max": float(dev[:, 1].max())},
         "simulated_until": float(t[-1]),
         "tracking": _tracking(t, q_ref - q, names, float(reference.t[0]), t_end),
+        "servo": _servo(t, np.array([c.q for c in trace.commands]), q, q_ref, names,
+                        float(reference.t[0]), t_end),
         "tasks": _tasks(trace, reference, robot, targets, monitor),
         "supports": {},
         "unplanned_contacts": {},
@@ -163,6 +166,20 @@ def _tracking(t, err, names, t0: float, t_end: float) -> dict:
             "outside_motion_max": float(a_all[~inside].max()) if (~inside).any() else 0.0,
             "per_joint": {n: {"max": float(a[:, i].max()), "rms": float(np.sqrt(np.mean(e[:, i] ** 2)))}
                           for i, n in enumerate(names)}}
+
+
+def _servo(t, q_cmd, q, q_ref, names, t0: float, t_end: float) -> dict:
+    """The servo's own error q_cmd - q over the motion, beside the tracking error q_ref - q: they
+    differ by what a stabilizer adds to the setpoints (`offset_max`: the largest |q_cmd - q_ref|)."""
+    inside = (t >= t0 - 1e-9) & (t <= t_end + 1e-9)
+    if not inside.any():
+        inside = np.ones(len(t), dtype=bool)
+    err = (q_cmd - q)[inside]
+    a = np.abs(err)
+    k, j = np.unravel_index(int(np.argmax(a)), a.shape)
+    return {"max": float(a[k, j]), "joint": names[j], "time": float(t[inside][k]),
+            "rms": float(np.sqrt(np.mean(err ** 2))),
+            "offset_max": float(np.abs(q_cmd - q_ref)[inside].max())}
 
 
 def _saturation(trace, names, t0: float, t_end: float) -> dict:

@@ -251,8 +251,6 @@ def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, f
     weight = plant.total_mass() * float(np.linalg.norm(plant.model.opt.gravity))
     metrics = evaluate(trace, ref, robot, tolerances=tol, targets=targets_of(inputs.config, ref),
                        supports=supports, t_end=float(ref.t[-1]), weight=weight)
-    if getattr(controller, "measures", False):
-        metrics["stabilizer_offset_max"] = float(controller.offset_max)
     metrics["timing"] = {"wall_seconds": round(trace.wall_seconds, 3),
                          "simulated_seconds": float(trace.t[-1] - trace.t[0]) if len(trace.t) > 1 else 0.0,
                          "plant_steps": trace.plant_steps}
@@ -313,7 +311,8 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
         robustness.append({"name": name, "description": describe(name), "verdict": m["verdict"],
                            "passed": m["passed"], "failures": m["failures"],
                            "fall_time": (m["fall"] or {}).get("time"),
-                           "tracking_max": m["tracking"]["max"],
+                           "tracking_max": m["tracking"]["max"], "servo_max": m["servo"]["max"],
+                           "offset_max": m["servo"]["offset_max"],
                            "saturation_fraction": m["saturation"]["fraction_any"]})
         print(f"simulate {inputs.label}: {name}: {m['verdict']}", file=say, flush=True)
     report = {
@@ -355,14 +354,14 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
 
 
 def _stabilizer_report(controller, joint_pd, nominal: dict) -> dict:
-    """simulate.json's `controller.stabilizer`: off, or its gains and the largest joint offset it
-    commanded on the nominal plant (`stabilizer_offset_max` in each run's metrics)."""
+    """simulate.json's `controller.stabilizer`: off, or its law, gains and the largest joint offset
+    it commanded over the nominal motion (`nominal.servo.offset_max`)."""
     if controller is joint_pd:
         return {"enabled": False}
     from dataclasses import asdict
 
     return {"enabled": True, "law": "CoM feedback through the support legs (simulate.stabilizer)",
-            "gains": asdict(controller.gains), "offset_max": nominal.get("stabilizer_offset_max")}
+            "gains": asdict(controller.gains), "offset_max": nominal["servo"]["offset_max"]}
 
 
 def summary_of(report: dict) -> dict:

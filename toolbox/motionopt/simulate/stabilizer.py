@@ -125,7 +125,7 @@ class _Track:
 class Stabilizer:
     """The joint PD `inner` with the CoM feedback above (module docstring). `reference` is the
     motion the source plays (its CoM, base pose and contact forces); `robot` the Pinocchio model.
-    Stateless between calls; `last_offset` keeps the largest |dq| commanded (simulate.json)."""
+    Stateless between calls."""
 
     measures = True
 
@@ -155,10 +155,6 @@ class Stabilizer:
                         cols.append(v)
                         joints.append(joint_of_v[v])
             self._legs[c] = (contact.frame_id, np.array(cols, int), np.array(joints, int))
-        self.reset()
-
-    def reset(self) -> None:
-        self.offset_max = 0.0
 
     def supports(self, t: float) -> list[str]:
         """The reference's loaded contacts at t."""
@@ -202,7 +198,6 @@ class Stabilizer:
         dq = self.offsets(setpoint, measurement)
         if not np.any(dq):
             return base
-        self.offset_max = max(self.offset_max, float(np.max(np.abs(dq))))
         return JointCommand(tau=base.tau, q=base.q + dq, qd=base.qd, kp=base.kp, kd=base.kd)
 
 
