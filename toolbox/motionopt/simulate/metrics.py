@@ -170,7 +170,8 @@ def _tracking(t, err, names, t0: float, t_end: float) -> dict:
 
 def _servo(t, q_cmd, q, q_ref, names, t0: float, t_end: float) -> dict:
     """The servo's own error q_cmd - q over the motion, beside the tracking error q_ref - q: they
-    differ by what a stabilizer adds to the setpoints (`offset_max`: the largest |q_cmd - q_ref|)."""
+    differ by what a stabilizer adds to the setpoints (`offset_max`: the largest |q_cmd - q_ref|;
+    with a control delay q_cmd is the applied, late command, so it also holds the delay's lag)."""
     inside = (t >= t0 - 1e-9) & (t <= t_end + 1e-9)
     if not inside.any():
         inside = np.ones(len(t), dtype=bool)
