@@ -211,12 +211,24 @@ def _source(kind: str, inputs: Inputs, fmu: Path | None):
     return TableSource(inputs.reference)
 
 
+def make_controller(robot, reference, settings: dict):
+    """(controller, its joint PD, per-joint origin of the gains): the PD of robot.yaml and
+    settings["gains"], inside the stabilizer when settings["stabilizer"] is on and the robot
+    stands on contacts with a free base (a fixed arm has nothing to balance)."""
+    from .controller import controller_gains
+
+    joint_pd, origin = controller_gains(robot, settings.get("gains") or {})
+    if settings.get("stabilizer") and robot.floating_base and robot.contacts:
+        from .stabilizer import Stabilizer, stabilizer_gains
+
+        return Stabilizer(joint_pd, robot, reference, stabilizer_gains(robot)), joint_pd, origin
+    return joint_pd, joint_pd, origin
+
+
 def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, fmu: Path | None = None,
          progress=None, controller=None):
     """One co-simulation of `inputs` on the plant (nominal or a robustness variant), with
-    `controller` (default: the gains of robot.yaml and settings["gains"]).
-    Returns (trace, metrics, plant)."""
-    from .controller import controller_gains
+    `controller` (default: `make_controller`'s). Returns (trace, metrics, plant)."""
     from .master import cosimulate
     from .metrics import FallMonitor, TOLERANCE_DEFAULTS, evaluate
     from .params import payload
@@ -235,7 +247,7 @@ def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, f
     masses, carried = payload(inputs.plant)
     plant = MujocoPlant(robot, options, extra_masses=masses, carried=carried)
     if controller is None:
-        controller, _ = controller_gains(robot, settings.get("gains") or {})
+        controller = make_controller(robot, ref, settings)[0]
     tol = {**TOLERANCE_DEFAULTS, **(settings.get("tolerances") or {})}
     monitor = FallMonitor(ref, tol["fall_height"], tol["fall_tilt"])
     initial = {"q": ref.q[0], "qd": ref.qd[0], "base_pose": ref.base_pose[0],
@@ -264,7 +276,6 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     """Play RESULT on the plant (nominal, then each robustness variant); write simulate.json and
     simulated.npz into its folder (or `out_dir`); return simulate.json's content."""
     from ..export.tables import write_json
-    from .controller import controller_gains
     from .params import robot_for_plant
     from .record import simulated_reference
     from .variants import VARIANTS, describe
@@ -296,12 +307,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     what = f"FMU {chosen.name}" if chosen else "reference (no FMU)"
     print(f"simulate {inputs.label}: {inputs.reference.duration:.2f} s motion + {settings['hold']:g} s "
           f"hold, source {what}, plant step {settings['plant_step'] * 1e3:g} ms", file=say, flush=True)
-    controller, origin = controller_gains(robot, settings.get("gains") or {})
-    joint_pd = controller
-    if settings.get("stabilizer") and robot.floating_base and robot.contacts:
-        from .stabilizer import Stabilizer, stabilizer_gains
-
-        controller = Stabilizer(joint_pd, robot, inputs.reference, stabilizer_gains(robot))
+    controller, joint_pd, origin = make_controller(robot, inputs.reference, settings)
     trace, nominal, plant = play(inputs, robot, settings, fmu=chosen, progress=say, controller=controller)
     print(f"simulate {inputs.label}: nominal: {nominal['verdict']}"
           + ("" if nominal["passed"] else f" ({'; '.join(nominal['failures'])})"), file=say, flush=True)

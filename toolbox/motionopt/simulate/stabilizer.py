@@ -18,9 +18,9 @@ inverse kinematics at the setpoint: the feet stay, the base turns), which shifts
 mass by dc. The PD then tracks q_ref + dq; feed-forward torque and qd_ref are unchanged. With a
 zero error the command is the plain PD's, exactly.
 
-The measured CoP / ZMP is not fed back: on the ground it is where the centre of mass and its
-acceleration put it, so holding the centre of mass on its reference holds the CoP on the
-reference's (the report measures both). Gains: robot.yaml `controller: stabilizer:`
+The measured CoP / ZMP is not fed back: it follows the centre of mass and its acceleration, and
+the report measures it (docs/simulate.md: on the soft ground the ZMP returns to the reference's,
+though the kick's support CoP still touches the sole edge for a moment). Gains: robot.yaml `controller: stabilizer:`
 (DEFAULT_GAINS otherwise); on/off: the study's `simulate.stabilizer`.
 """
 
@@ -99,17 +99,23 @@ def body_rotation(shift: np.ndarray, height: float) -> np.ndarray:
 
 class _Track:
     """The reference quantities the stabilizer compares with, interpolated linearly in time and
-    held outside the motion: CoM, its velocity, and each contact's normal force."""
+    held outside the motion: CoM, its velocity, the base pose (quaternion renormalised) and each
+    contact's normal force."""
 
     def __init__(self, reference):
         self.grid = list(map(float, reference.t))
         com = np.asarray(reference.com, float)
         rate = np.gradient(com, reference.t, axis=0) if len(reference.t) > 1 else np.zeros_like(com)
+        pose = np.array(reference.base_pose, float)
+        for k in range(1, len(pose)):  # one hemisphere, so that neighbours interpolate
+            if pose[k, 3:] @ pose[k - 1, 3:] < 0:
+                pose[k, 3:] *= -1.0
         self.contacts = list(reference.wrenches)
         normal = [np.asarray(reference.wrenches[c], float)[:, 2:3] for c in self.contacts]
-        self.table = np.hstack([com, rate, *normal]) if normal else np.hstack([com, rate])
+        self.table = np.hstack([com, rate, pose, *normal])
 
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, dict]:
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+        """(CoM, CoM velocity, base pose, contact -> normal force) at t."""
         grid, table = self.grid, self.table
         if len(grid) == 1 or t <= grid[0]:
             row = table[0]
@@ -119,7 +125,9 @@ class _Track:
             k = bisect_right(grid, t) - 1
             s = (t - grid[k]) / (grid[k + 1] - grid[k])
             row = table[k] + s * (table[k + 1] - table[k])
-        return row[0:3], row[3:6], {c: float(row[6 + i]) for i, c in enumerate(self.contacts)}
+        pose = row[6:13].copy()
+        pose[3:] /= np.linalg.norm(pose[3:])
+        return row[0:3], row[3:6], pose, {c: float(row[13 + i]) for i, c in enumerate(self.contacts)}
 
 
 class Stabilizer:
@@ -138,7 +146,6 @@ class Stabilizer:
         self.inner, self.robot, self.gains = inner, robot, gains
         self.kp, self.kd = inner.kp, inner.kd
         self._track = _Track(reference)
-        self._base = _BaseTrack(reference)
         self._data = robot.new_data()
         self._pin = pin
         self._weight = robot.total_mass * float(np.linalg.norm(robot.model.gravity.linear))
@@ -158,7 +165,7 @@ class Stabilizer:
 
     def supports(self, t: float) -> list[str]:
         """The reference's loaded contacts at t."""
-        _, _, normal = self._track.at(t)
+        _, _, _, normal = self._track.at(t)
         return [c for c, f in normal.items() if f > self.gains.support_force * self._weight]
 
     def offsets(self, setpoint, measurement) -> np.ndarray:
@@ -167,13 +174,12 @@ class Stabilizer:
         supports = self.supports(setpoint.t)
         if not supports:
             return dq
-        c_ref, cd_ref, _ = self._track.at(setpoint.t)
+        c_ref, cd_ref, base, _ = self._track.at(setpoint.t)
         shift = com_shift(self.gains, (measurement.com - c_ref)[:2],
                           (measurement.com_velocity - cd_ref)[:2])
         if not np.any(shift):
             return dq
         pin, model, data = self._pin, self.robot.model, self._data
-        base = self._base.at(setpoint.t)
         q = self.robot.configuration(setpoint.q, base)
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
@@ -210,24 +216,3 @@ def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
         except np.linalg.LinAlgError:
             pass
     return np.linalg.lstsq(A, b, rcond=None)[0]
-
-
-class _BaseTrack:
-    """The reference's base pose at t (position linear, quaternion normalised lerp), held outside."""
-
-    def __init__(self, reference):
-        self.grid = list(map(float, reference.t))
-        self.pose = np.asarray(reference.base_pose, float)
-
-    def at(self, t: float) -> np.ndarray:
-        grid, pose = self.grid, self.pose
-        if len(grid) == 1 or t <= grid[0]:
-            return pose[0]
-        if t >= grid[-1]:
-            return pose[-1]
-        k = bisect_right(grid, t) - 1
-        s = (t - grid[k]) / (grid[k + 1] - grid[k])
-        a, b = pose[k], pose[k + 1]
-        qa, qb = a[3:], b[3:] if a[3:] @ b[3:] >= 0 else -b[3:]
-        quat = (1 - s) * qa + s * qb
-        return np.concatenate([(1 - s) * a[:3] + s * b[:3], quat / np.linalg.norm(quat)])
