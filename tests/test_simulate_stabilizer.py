@@ -148,3 +148,21 @@ def test_on_soft_ground_the_stabilizer_keeps_the_stance(mini_biped, good):
     tilt, cop = _soft_run(mini_biped, good, Stabilizer(pd, mini_biped, good))
     assert tilt < 0.5 * plain_tilt, (tilt, plain_tilt)
     assert cop < 0.5 * plain_cop, (cop, plain_cop)
+
+
+def test_cli_switches_the_stabilizer_off(tmp_path, good):
+    import json
+    import subprocess
+    import sys
+
+    good.save(tmp_path / "ref.npz")
+    runs = {}
+    for flag in ("on", "off"):
+        proc = subprocess.run([sys.executable, "-m", "motionopt", "simulate", str(tmp_path / "ref.npz"),
+                               "--no-robustness", "--hold", "0.2", "--stabilizer", flag,
+                               "--out", str(tmp_path / flag)], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        runs[flag] = json.loads((tmp_path / flag / "simulate.json").read_text())
+    assert runs["on"]["controller"]["kind"] == "joint PD + stabilizer"
+    assert runs["off"]["controller"]["kind"] == "joint PD"
+    assert runs["off"]["nominal"]["servo"]["offset_max"] == 0.0 < runs["on"]["nominal"]["servo"]["offset_max"]

@@ -10,10 +10,12 @@ from .variants import VARIANTS
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "simulate",
-        help="play a motion on a MuJoCo plant with a PD + feed-forward controller: stays up or falls",
+        help="play a motion on a MuJoCo plant with a PD + feed-forward controller and a balance "
+             "stabilizer: stays up or falls",
         description="Co-simulate RESULT (a run folder, an export folder, or a reference .npz): the "
-                    "exported FMU (or the reference) feeds a joint PD + feed-forward controller that "
-                    "drives a MuJoCo plant of the robot. Writes simulate.json (verdict and metrics) and "
+                    "exported FMU (or the reference) feeds a joint PD + feed-forward controller, with a "
+                    "balance stabilizer around it (--stabilizer off: the PD alone), that drives a MuJoCo "
+                    "plant of the robot. Writes simulate.json (verdict and metrics) and "
                     "simulated.npz (the simulated motion) into RESULT (or --out). Settings come from the "
                     "point's `simulate:` study section; the options below override them.",
         epilog="Example: motionopt simulate runs/mini_kick/<hash> --robustness ground_soft --robustness delay_2ms",
