@@ -308,6 +308,8 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     print(f"simulate {inputs.label}: {inputs.reference.duration:.2f} s motion + {settings['hold']:g} s "
           f"hold, source {what}, plant step {settings['plant_step'] * 1e3:g} ms", file=say, flush=True)
     controller, joint_pd, origin = make_controller(robot, inputs.reference, settings)
+    controller_kind = "joint PD + stabilizer" if controller is not joint_pd else "joint PD"
+    print(f"simulate {inputs.label}: controller {controller_kind}", file=say, flush=True)
     trace, nominal, plant = play(inputs, robot, settings, fmu=chosen, progress=say, controller=controller)
     print(f"simulate {inputs.label}: nominal: {nominal['verdict']}"
           + ("" if nominal["passed"] else f" ({'; '.join(nominal['failures'])})"), file=say, flush=True)
@@ -331,7 +333,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
                   "c_r": plant.options.c_r, "collision": plant.options.collision,
                   "total_mass": plant.total_mass(),
                   "not_simulated": NOT_SIMULATED[plant.options.collision]},
-        "controller": {"kind": "joint PD + stabilizer" if controller is not joint_pd else "joint PD",
+        "controller": {"kind": controller_kind,
                        "rate": float(settings["control_rate"]), "hold": float(settings["hold"]),
                        "stabilizer": _stabilizer_report(controller, joint_pd, nominal),
                        "gains": {j: {"kp": float(joint_pd.kp[i]), "kd": float(joint_pd.kd[i]),
@@ -374,7 +376,7 @@ def summary_of(report: dict) -> dict:
     """The part of simulate.json that goes into summary.json."""
     nominal = report["nominal"]
     return {"verdict": report["verdict"], "passed": report["passed"],
-            "failures": report["failures"][:5],
+            "controller": report["controller"]["kind"], "failures": report["failures"][:5],
             "fall_time": (nominal["fall"] or {}).get("time"),
             "tracking_max": nominal["tracking"]["max"], "tracking_rms": nominal["tracking"]["rms"],
             "saturation_fraction": nominal["saturation"]["fraction_any"],
