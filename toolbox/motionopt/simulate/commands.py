@@ -10,10 +10,12 @@ from .variants import VARIANTS
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "simulate",
-        help="play a motion on a MuJoCo plant with a PD + feed-forward controller: stays up or falls",
+        help="play a motion on a MuJoCo plant with a PD + feed-forward controller and a balance "
+             "stabilizer: stays up or falls",
         description="Co-simulate RESULT (a run folder, an export folder, or a reference .npz): the "
-                    "exported FMU (or the reference) feeds a joint PD + feed-forward controller that "
-                    "drives a MuJoCo plant of the robot. Writes simulate.json (verdict and metrics) and "
+                    "exported FMU (or the reference) feeds a joint PD + feed-forward controller, with a "
+                    "balance stabilizer around it (--stabilizer off: the PD alone), that drives a MuJoCo "
+                    "plant of the robot. Writes simulate.json (verdict and metrics) and "
                     "simulated.npz (the simulated motion) into RESULT (or --out). Settings come from the "
                     "point's `simulate:` study section; the options below override them.",
         epilog="Example: motionopt simulate runs/mini_kick/<hash> --robustness ground_soft --robustness delay_2ms",
@@ -27,6 +29,8 @@ def register(subparsers) -> None:
     p.add_argument("--friction", choices=("eq4", "coulomb", "none"), help="plant joint friction model")
     p.add_argument("--collision", choices=("soles", "meshes"),
                    help="ground contact of the soles only, or also the URDF collision meshes")
+    p.add_argument("--stabilizer", choices=("on", "off"),
+                   help="the balance stabilizer around the joint PD (default: on, docs/simulate.md)")
     p.add_argument("--hold", type=float, metavar="S", help="seconds simulated after the motion")
     p.add_argument("--plant-step", type=float, metavar="S", help="plant step (default 0.001 s)")
     p.add_argument("--control-rate", type=float, metavar="HZ", help="controller rate (default 1000 Hz)")
@@ -57,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
         robustness = list(dict.fromkeys(args.robustness))
     settings = settings_from(section, source=args.source, ground=args.ground, friction=args.friction,
                              collision=args.collision, hold=args.hold, plant_step=args.plant_step,
-                             control_rate=args.control_rate, robustness=robustness)
+                             control_rate=args.control_rate, robustness=robustness,
+                             stabilizer=None if args.stabilizer is None else args.stabilizer == "on")
     report = simulate_result(result, settings, out_dir=args.out, fmu=args.fmu)
     out = Path(args.out) if args.out else (result if result.is_dir() else result.parent)
     nominal = report["nominal"]

@@ -25,6 +25,7 @@ SETTINGS_DEFAULTS = {
     "source": "auto", "plant_step": 0.001, "control_rate": 1000.0, "settle": 0.5, "hold": 1.0,
     "ground": "default", "friction": "eq4", "collision": "soles", "gains": {},
     "record_rate": None, "robustness": [], "tolerances": {}, "stop_on_fall": True,
+    "stabilizer": True,
 }
 # what the plant leaves out, said in simulate.json
 NOT_SIMULATED = {
@@ -210,12 +211,24 @@ def _source(kind: str, inputs: Inputs, fmu: Path | None):
     return TableSource(inputs.reference)
 
 
+def make_controller(robot, reference, settings: dict):
+    """(controller, its joint PD, per-joint origin of the gains): the PD of robot.yaml and
+    settings["gains"], inside the stabilizer when settings["stabilizer"] is on and the robot
+    stands on contacts with a free base (a fixed arm has nothing to balance)."""
+    from .controller import controller_gains
+
+    joint_pd, origin = controller_gains(robot, settings.get("gains") or {})
+    if settings.get("stabilizer") and robot.floating_base and robot.contacts:
+        from .stabilizer import Stabilizer, stabilizer_gains
+
+        return Stabilizer(joint_pd, robot, reference, stabilizer_gains(robot)), joint_pd, origin
+    return joint_pd, joint_pd, origin
+
+
 def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, fmu: Path | None = None,
          progress=None, controller=None):
     """One co-simulation of `inputs` on the plant (nominal or a robustness variant), with
-    `controller` (default: the gains of robot.yaml and settings["gains"]).
-    Returns (trace, metrics, plant)."""
-    from .controller import controller_gains
+    `controller` (default: `make_controller`'s). Returns (trace, metrics, plant)."""
     from .master import cosimulate
     from .metrics import FallMonitor, TOLERANCE_DEFAULTS, evaluate
     from .params import payload
@@ -234,7 +247,7 @@ def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, f
     masses, carried = payload(inputs.plant)
     plant = MujocoPlant(robot, options, extra_masses=masses, carried=carried)
     if controller is None:
-        controller, _ = controller_gains(robot, settings.get("gains") or {})
+        controller = make_controller(robot, ref, settings)[0]
     tol = {**TOLERANCE_DEFAULTS, **(settings.get("tolerances") or {})}
     monitor = FallMonitor(ref, tol["fall_height"], tol["fall_tilt"])
     initial = {"q": ref.q[0], "qd": ref.qd[0], "base_pose": ref.base_pose[0],
@@ -263,7 +276,6 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     """Play RESULT on the plant (nominal, then each robustness variant); write simulate.json and
     simulated.npz into its folder (or `out_dir`); return simulate.json's content."""
     from ..export.tables import write_json
-    from .controller import controller_gains
     from .params import robot_for_plant
     from .record import simulated_reference
     from .variants import VARIANTS, describe
@@ -295,7 +307,9 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     what = f"FMU {chosen.name}" if chosen else "reference (no FMU)"
     print(f"simulate {inputs.label}: {inputs.reference.duration:.2f} s motion + {settings['hold']:g} s "
           f"hold, source {what}, plant step {settings['plant_step'] * 1e3:g} ms", file=say, flush=True)
-    controller, origin = controller_gains(robot, settings.get("gains") or {})
+    controller, joint_pd, origin = make_controller(robot, inputs.reference, settings)
+    controller_kind = "joint PD + stabilizer" if controller is not joint_pd else "joint PD"
+    print(f"simulate {inputs.label}: controller {controller_kind}", file=say, flush=True)
     trace, nominal, plant = play(inputs, robot, settings, fmu=chosen, progress=say, controller=controller)
     print(f"simulate {inputs.label}: nominal: {nominal['verdict']}"
           + ("" if nominal["passed"] else f" ({'; '.join(nominal['failures'])})"), file=say, flush=True)
@@ -305,7 +319,8 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
         robustness.append({"name": name, "description": describe(name), "verdict": m["verdict"],
                            "passed": m["passed"], "failures": m["failures"],
                            "fall_time": (m["fall"] or {}).get("time"),
-                           "tracking_max": m["tracking"]["max"],
+                           "tracking_max": m["tracking"]["max"], "servo_max": m["servo"]["max"],
+                           "offset_max": m["servo"]["offset_max"],
                            "saturation_fraction": m["saturation"]["fraction_any"]})
         print(f"simulate {inputs.label}: {name}: {m['verdict']}", file=say, flush=True)
     report = {
@@ -318,8 +333,10 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
                   "c_r": plant.options.c_r, "collision": plant.options.collision,
                   "total_mass": plant.total_mass(),
                   "not_simulated": NOT_SIMULATED[plant.options.collision]},
-        "controller": {"rate": float(settings["control_rate"]), "hold": float(settings["hold"]),
-                       "gains": {j: {"kp": float(controller.kp[i]), "kd": float(controller.kd[i]),
+        "controller": {"kind": controller_kind,
+                       "rate": float(settings["control_rate"]), "hold": float(settings["hold"]),
+                       "stabilizer": _stabilizer_report(controller, joint_pd, nominal),
+                       "gains": {j: {"kp": float(joint_pd.kp[i]), "kd": float(joint_pd.kd[i]),
                                      "from": origin[j]} for i, j in enumerate(robot.joint_names)}},
         "verdict": nominal["verdict"],
         "passed": nominal["passed"],
@@ -344,11 +361,22 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     return report
 
 
+def _stabilizer_report(controller, joint_pd, nominal: dict) -> dict:
+    """simulate.json's `controller.stabilizer`: off, or its law, gains and the largest joint offset
+    it commanded over the nominal motion (`nominal.servo.offset_max`)."""
+    if controller is joint_pd:
+        return {"enabled": False}
+    from dataclasses import asdict
+
+    return {"enabled": True, "law": "CoM feedback through the support legs (simulate.stabilizer)",
+            "gains": asdict(controller.gains), "offset_max": nominal["servo"]["offset_max"]}
+
+
 def summary_of(report: dict) -> dict:
     """The part of simulate.json that goes into summary.json."""
     nominal = report["nominal"]
     return {"verdict": report["verdict"], "passed": report["passed"],
-            "failures": report["failures"][:5],
+            "controller": report["controller"]["kind"], "failures": report["failures"][:5],
             "fall_time": (nominal["fall"] or {}).get("time"),
             "tracking_max": nominal["tracking"]["max"], "tracking_rms": nominal["tracking"]["rms"],
             "saturation_fraction": nominal["saturation"]["fraction_any"],
