@@ -94,7 +94,11 @@ def test_the_status_line_says_what_the_point_does(terminal_run):
     _, lines, _ = terminal_run
     status = [ln for ln in lines if ln.startswith("[mini_kick_terminal] 0/1 done, 1 running")]
     assert any(re.search(r"\| .*iter\s+\d+", ln) for ln in status)  # the running point's iteration
-    assert any("| solve" in ln or "| compile" in ln or "| build" in ln for ln in status)
+    # and the phase it is in: which phases a once-a-second status line catches depends on the
+    # machine's load (a warm build, compile and solve announcement can each last under a second,
+    # and a CI run on a loaded machine caught none of those three), so any named phase counts
+    phase = r"\| (postures|build|compile|solve|dense check|reference|post|export|simulate)\b"
+    assert any(re.search(phase, ln) for ln in status)
 
 
 def test_final_lines_name_the_folder_status_criterion_and_post_verdict(terminal_run):
