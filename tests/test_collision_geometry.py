@@ -135,7 +135,9 @@ def test_gap_rows_bound_coal_distance_near_their_linearization(kick_problem, cm)
     params = np.concatenate([pair_params(cm, w0[p], p) for p in pairs])
     rows0 = np.array(gap(_z(kick_problem, pt, q0), params)).ravel()
     for p, r in zip(pairs, rows0):
-        assert w0[p].distance - 0.003 <= r <= w0[p].distance + 1e-9
+        b = cm.bodies[p[1]]
+        slack = b.support_error + np.log(len(b.support_set)) / 1000.0
+        assert w0[p].distance - slack <= r <= w0[p].distance + 1e-9
     for _ in range(20):
         q = q0 + rng.normal(scale=0.03, size=len(q0))
         full = support_configuration(robot, setup, q)
@@ -143,6 +145,47 @@ def test_gap_rows_bound_coal_distance_near_their_linearization(kick_problem, cm)
         rows = np.array(gap(_z(kick_problem, pt, q), params)).ravel()
         for p, r in zip(pairs, rows):
             assert r <= truth[p].distance + 1e-9, cm.pair_name(p)
+
+
+def test_gap_rows_bound_coal_distance_far_from_their_linearization(kick_problem, cm):
+    """Whatever the bodies turn by, the rows stay below the truth: b's side is its support subset
+    less its error, not the vertices nearest along the normal at the linearization (those let
+    the friction-off kick's forearm 37 mm into the pelvis while its row read +82 mm)."""
+    robot, setup = kick_problem.robot, kick_problem.setup
+    rng = np.random.default_rng(11)
+    names = ["base_link|arm_left_5_link", "base_link|arm_left_4_link", "leg_left_3_link|arm_left_7_link",
+             "leg_left_4_link|leg_right_4_link"]
+    pairs = [next(p for p in cm.pairs if cm.pair_name(p) == n) for n in names]
+    pt, gap = _gap_function(kick_problem, pairs)
+    q0 = kick_problem.initial_q[robot.q_index].copy()
+    arm = [robot.joint_names.index(f"arm_left_{i}_joint") for i in (1, 2, 4)]
+    q0[arm] += np.array([0.0, 0.25, -0.6])
+    w0 = body_witnesses(cm, robot, support_configuration(robot, setup, q0), pairs)
+    params = np.concatenate([pair_params(cm, w0[p], p) for p in pairs])
+    moving = [robot.joint_names.index(n) for n in robot.joint_names
+              if n.startswith(("arm_left", "leg_left", "torso"))]
+    close = 0
+    for _ in range(40):
+        q = q0.copy()
+        q[moving] += rng.normal(scale=0.5, size=len(moving))
+        truth = body_witnesses(cm, robot, support_configuration(robot, setup, q), pairs)
+        rows = np.array(gap(_z(kick_problem, pt, q), params)).ravel()
+        for p, r in zip(pairs, rows):
+            assert r <= truth[p].distance + 1e-9, (cm.pair_name(p), r, truth[p].distance)
+            close += truth[p].distance < 0.02
+    assert close >= 5  # the draws bring the pairs near or into each other, not only far apart
+
+
+def test_support_subsets_bound_their_hulls(cm):
+    """min over a body's subset along any direction, less its error, is at most the hull's
+    (checked on directions the subset was not chosen on)."""
+    rng = np.random.default_rng(5)
+    D = rng.normal(size=(20000, 3))
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    for b in cm.bodies:
+        assert len(b.support_set) <= 64 and b.support_error < 0.01
+        lo_subset = (D @ b.support_set.T).min(axis=1) - b.support_error
+        assert np.all(lo_subset <= (D @ b.vertices.T).min(axis=1) + 1e-12), b.name
 
 
 def test_gap_row_derivatives_match_finite_differences(kick_problem, cm):

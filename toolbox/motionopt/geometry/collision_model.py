@@ -25,7 +25,10 @@ from ..errors import UserError
 class Body:
     """One moving body: `joint` (name and id in the reduced model), the geometry objects it
     carries (`shapes`, GeometryModel indices) and `vertices` (k, 3) of their convex hull in the
-    joint's frame; `center`, `radius`: a bounding sphere of the hull in that frame."""
+    joint's frame; `center`, `radius`: a bounding sphere of the hull in that frame;
+    `support_set`, `support_error`: the few hull vertices the optimizer's rows use in place of
+    all of them, and by how much their support along any direction can exceed the hull's
+    (`support_subset`)."""
 
     name: str
     joint: str
@@ -34,6 +37,8 @@ class Body:
     vertices: np.ndarray
     center: np.ndarray
     radius: float
+    support_set: np.ndarray = field(default=None, repr=False, compare=False)
+    support_error: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -205,9 +210,11 @@ def _build(robot) -> CollisionModel | None:
         V = hull_vertices(np.vstack([_shape_vertices(geom.geometryObjects[k]) for k in shapes]))
         center = 0.5 * (V.min(0) + V.max(0))
         link = reduced.frames[geom.geometryObjects[shapes[0]].parentFrame].name
+        subset, error = cached_support_subset(V)
         bodies.append(Body(name=link, joint=jname, joint_id=int(model.getJointId(jname)),
                            shapes=tuple(shapes), vertices=V, center=center,
-                           radius=float(np.max(np.linalg.norm(V - center, axis=1)))))
+                           radius=float(np.max(np.linalg.norm(V - center, axis=1))),
+                           support_set=subset, support_error=error))
 
     # geometry-object pairs: all, minus the SRDF's, minus same or adjacent joints
     geom.addAllCollisionPairs()
@@ -249,3 +256,99 @@ def _build(robot) -> CollisionModel | None:
                           shape_pairs=shape_pairs, rest_distance=rest_distance, excluded=excluded,
                           rest_posture=rest_name, geometry=geom, hull_shapes=hulls,
                           body_hulls=tuple(coal_convex(b.vertices) for b in bodies))
+
+
+SUPPORT_TOLERANCE = 0.001   # m: the largest support error a body's vertex subset may keep
+SUPPORT_MAX = 64            # vertices at most in a body's subset
+SUPPORT_DIRECTIONS = 6000   # directions the subset is chosen and its error measured on
+SUPPORT_SAFETY = 1e-4       # m added to the measured error (what a finer search could still find)
+
+
+def sphere_directions(n: int) -> np.ndarray:
+    """n unit vectors spread evenly over the sphere (Fibonacci lattice)."""
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    phi = np.pi * (1.0 + 5.0 ** 0.5) * k
+    r = np.sqrt(1.0 - z * z)
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def _lowest(D: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """min_v d.v for each row d of D (in chunks: D @ V.T can be large)."""
+    return np.concatenate([(D[i:i + 2000] @ V.T).min(axis=1) for i in range(0, len(D), 2000)])
+
+
+def support_subset(vertices: np.ndarray) -> tuple[np.ndarray, float]:
+    """A few vertices S of a hull and its error e = max_d (min_S d.v - min_hull d.v) over unit
+    directions d, so that min_S d.v - e is a lower bound of the hull's lowest point along any d,
+    whatever the body's orientation: a separating-plane row over S less e never overestimates
+    the gap (a fixed choice of the vertices nearest along the plane's normal at the
+    linearization did, by 12 cm on the friction-off kick's forearm once it had turned).
+
+    Greedy: start from the lowest vertices along the 26 axis and diagonal directions, then add
+    the lowest vertex along the lattice direction where S is worst, until the error is below
+    SUPPORT_TOLERANCE / 2 or S has SUPPORT_MAX vertices. e: the error's maximum on the lattice,
+    climbed from the 64 worst lattice directions by shrinking random searches, plus
+    SUPPORT_SAFETY."""
+    V = np.asarray(vertices, float)
+    D = sphere_directions(SUPPORT_DIRECTIONS)
+    truth = _lowest(D, V)
+    seeds = np.array([[i, j, k] for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)
+                      if (i, j, k) != (0, 0, 0)], float)
+    chosen = list(dict.fromkeys(int(np.argmin(V @ d)) for d in seeds))
+    best = (D @ V[chosen].T).min(axis=1)
+    while len(chosen) < min(SUPPORT_MAX, len(V)):
+        err = best - truth
+        worst = int(np.argmax(err))
+        if err[worst] <= SUPPORT_TOLERANCE * 0.5:
+            break
+        k = int(np.argmin(V @ D[worst]))
+        chosen.append(k)
+        best = np.minimum(best, D @ V[k])
+    S = V[chosen].copy()
+    err = best - truth
+
+    def error(dirs):
+        return (dirs @ S.T).min(axis=1) - (dirs @ V.T).min(axis=1)
+
+    rng = np.random.default_rng(0)
+    current = D[np.argsort(err)[-64:]]
+    values = err[np.argsort(err)[-64:]]
+    radius = 2.0 * np.sqrt(4.0 * np.pi / SUPPORT_DIRECTIONS)
+    for _ in range(10):                       # hill climbing with a shrinking radius
+        trial = current[:, None, :] + radius * rng.normal(size=(len(current), 24, 3))
+        trial = (trial / np.linalg.norm(trial, axis=2, keepdims=True)).reshape(-1, 3)
+        tv = error(trial).reshape(len(current), 24)
+        k = np.argmax(tv, axis=1)
+        better = tv[np.arange(len(current)), k] > values
+        current[better] = trial.reshape(len(current), 24, 3)[np.arange(len(current)), k][better]
+        values = np.maximum(values, tv[np.arange(len(current)), k])
+        radius *= 0.6
+    return S, max(float(err.max()), float(values.max()), 0.0) + SUPPORT_SAFETY
+
+
+def cached_support_subset(vertices: np.ndarray) -> tuple[np.ndarray, float]:
+    """`support_subset`, kept in the per-user cache by the hull's content (0.1 s per body to
+    compute: 3 s for Talos at every process start otherwise)."""
+    from ..atomic import atomic_path
+    from ..cache import cache_dir, content_hash
+
+    V = np.ascontiguousarray(vertices, dtype=float)
+    key = content_hash(V.tobytes(), f"{SUPPORT_TOLERANCE}|{SUPPORT_MAX}|{SUPPORT_DIRECTIONS}|"
+                       f"{SUPPORT_SAFETY}|v1")
+    path = cache_dir("geometry") / f"support-{key}.npz"
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            subset, error = z["subset"].copy(), float(z["error"])
+        if subset.ndim == 2 and subset.shape[1] == 3 and np.isfinite(error) and error >= 0:
+            return subset, error
+    except Exception:  # noqa: BLE001 - a missing or damaged entry is computed again
+        pass
+    subset, error = support_subset(V)
+    try:
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, subset=subset, error=np.array(error))
+    except (OSError, UserError):
+        pass  # a read-only or full cache costs the computation, nothing else
+    return subset, error

@@ -6,17 +6,19 @@ For a pair of bodies (a, b) and a unit direction n fixed in a's frame, the gap
 
 is a lower bound of the hulls' signed distance at every configuration (separating-axis
 theorem), and equals it when n is the normal of their closest points. Each solve fixes, per pair
-and per point, n and the support h_a = max n . u at the last iterate (coal's closest points), and
-keeps the K vertices of b nearest along n; the row is a soft minimum over those vertices,
+and per point, n and the support h_a = max n . u at the last iterate (coal's closest points).
+b's side is its support subset S_b (a few dozen hull vertices, `collision_model.support_subset`)
+less its error e_b, a lower bound of min over the whole hull along any direction, so whatever b
+turns by, the row
 
-    -1/beta log sum_j exp(-beta n . (aMb(q) v_j)) - h_a >= margin,
+    -1/beta log sum_{v in S_b} exp(-beta n . (aMb(q) v)) - e_b - h_a >= margin
 
-smooth in q, a lower bound of the min (by at most log(K)/beta), with the relative placement aMb
-computed from the root (no support-leg dependency). The constants (n, h_a, v_j) are per-point
-inputs of the compiled Functions (`Block.params`): refreshing them never recompiles. The pairs
-in the block (the active set) are those within `activation` of each other somewhere along the
-iterate; pairs the dense check finds too close are added, which recompiles only this block's
-own small Functions (`Block.separate`).
+never overestimates the gap (a soft minimum, below the min by at most log|S_b|/beta). aMb is
+computed from the root (no support-leg dependency). n and h_a are per-point inputs of the compiled
+Functions (`Block.params`): refreshing them never recompiles. The pairs in the block (the active
+set) are those within `activation` of each other somewhere along the iterate; pairs the dense
+check finds too close are added, which recompiles only this block's own small Functions
+(`Block.separate`).
 """
 
 from __future__ import annotations
@@ -31,9 +33,7 @@ from .distance import Witness, body_distances, body_witnesses
 
 DEEP = 0.02             # m: a penetration deeper than this keeps an earlier side (Linearization)
 THROUGH = 0.10          # m: a penetration deeper than this means one body went through the other
-K_VERTICES = 16         # support vertices of body b kept per pair and point
-SUPPORT_CONES = ((np.radians(12.0), 7), (np.radians(25.0), 8))  # half-angle, directions
-PARAMS_PER_PAIR = 4 + 3 * K_VERTICES
+PARAMS_PER_PAIR = 4     # n (a's frame) and h_a, per pair and point
 
 
 @dataclass
@@ -79,50 +79,21 @@ class Linearization:
 
 def _side_of(before: Witness, now: Witness) -> Witness:
     """`now` with the separating direction of `before` (fixed in body a's frame, turned with a to
-    its placement now), so the row pushes b back to the side it came from; the support vertices
-    are then chosen at the bodies' placements now (a stale choice lets a turned body through)."""
+    its placement now), so the row pushes b back to the side it came from."""
     Ra_then, Ra_now = before.rotations[0], now.rotations[0]
     normal = Ra_now @ (Ra_then.T @ before.normal)
     return Witness(now.distance, normal, now.on_a, now.on_b, now.rotations)
 
 
 def pair_params(cm: CollisionModel, witness, pair) -> np.ndarray:
-    """(n_a, h_a, v_1..v_K) of one pair at one point: the witness normal in a's frame, a's
-    support along it, and b's K vertices (b's frame) nearest along it."""
-    a, b = pair
-    A, B = cm.bodies[a], cm.bodies[b]
-    n_world = witness.normal
-    Ra, Rb = witness.rotations
-    n_a = Ra.T @ n_world
+    """(n_a, h_a) of one pair at one point: the witness normal in a's frame and a's support
+    along it (over every vertex of a's hull)."""
+    a, _ = pair
+    A = cm.bodies[a]
+    Ra, _ = witness.rotations
+    n_a = Ra.T @ witness.normal
     h_a = float(np.max(A.vertices @ n_a))
-    V = support_vertices(B.vertices, Rb.T @ n_world)
-    return np.concatenate([n_a, [h_a], V.ravel()])
-
-
-def support_vertices(vertices: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """K_VERTICES vertices of a hull (its frame) that are nearest along direction n or along the
-    directions of two cones about n (SUPPORT_CONES half-angles): the vertices that become the
-    support when the body turns by up to about the widest angle relative to n, so the row stays
-    a lower bound of the distance while the solve moves away from its linearization. Repeated
-    when fewer are distinct."""
-    n = n / np.linalg.norm(n)
-    u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
-    u /= np.linalg.norm(u)
-    w = np.cross(n, u)
-    directions = [n]
-    for angle, count in SUPPORT_CONES:
-        for k in range(count):
-            phi = 2 * np.pi * (k + 0.5 * (angle > SUPPORT_CONES[0][0])) / count
-            directions.append(np.cos(angle) * n + np.sin(angle) * (np.cos(phi) * u + np.sin(phi) * w))
-    picked = []
-    for d in directions:
-        k = int(np.argmin(vertices @ d))
-        if k not in picked:
-            picked.append(k)
-    V = vertices[picked[:K_VERTICES]]
-    if len(V) < K_VERTICES:
-        V = np.vstack([V, np.repeat(V[:1], K_VERTICES - len(V), axis=0)])
-    return V
+    return np.concatenate([n_a, [h_a]])
 
 
 def _root_placement(pt, fid):
@@ -144,11 +115,11 @@ def pair_gaps(pt, cm: CollisionModel, pairs, frames, pp, beta: float):
         Rb, pb = _root_placement(pt, frames[b])
         R = ca.mtimes(Ra.T, Rb)
         p = ca.mtimes(Ra.T, pb - pa)
-        nR = ca.mtimes(n.T, R)        # (1, 3): n . (R v + p) = (R^T n) . v + n . p
-        np_ = ca.dot(n, p)
-        x = ca.vertcat(*[ca.mtimes(nR, c[4 + 3 * j:7 + 3 * j]) + np_ for j in range(K_VERTICES)])
+        B = cm.bodies[b]
+        nb = ca.mtimes(R.T, n)        # n in b's frame: n . (R v + p) = (R^T n) . v + n . p
+        x = ca.mtimes(ca.DM(B.support_set), nb) + ca.dot(n, p)
         m = ca.mmin(x)
-        rows.append(m - ca.log(ca.sum1(ca.exp(-beta * (x - m)))) / beta - h)
+        rows.append(m - ca.log(ca.sum1(ca.exp(-beta * (x - m)))) / beta - B.support_error - h)
     return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
 
@@ -186,7 +157,8 @@ def collision_block(spec: dict, ctx, path, linearization: Linearization | None =
                   n_params=PARAMS_PER_PAIR * len(active), params=params, separate=True,
                   curvature=bool(spec.get("curvature", True)),
                   key=content_hash(robot.name, *labels, f"{beta:.6g}", str(spec.get("curvature", True)),
-                                   length=12))
+                                   *(f"{cm.bodies[q].support_error:.9g}" for p in active for q in p),
+                                   "support-subset", length=12))
     return block if active else None
 
 
