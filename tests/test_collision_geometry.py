@@ -316,3 +316,23 @@ def test_pairs_a_solve_ran_through_are_found_and_added_on_the_same_linearization
     assert set(new.params.active) == active | {deep}
     assert new.params.linearization is block.params.linearization
     assert cm.pair_name(deep) in new.labels
+
+
+def test_support_subset_cache_round_trip_and_damage(cm, tmp_path, monkeypatch):
+    """The per-user cache gives back exactly what was computed; a damaged entry is computed
+    again (and rewritten), never trusted."""
+    from motionopt.geometry.collision_model import cached_support_subset, support_subset
+
+    monkeypatch.setenv("MOTIONOPT_CACHE_DIR", str(tmp_path))
+    V = cm.bodies[20].vertices
+    S, e = support_subset(V)
+    S1, e1 = cached_support_subset(V)
+    files = list((tmp_path / "geometry").glob("support-*.npz"))
+    assert len(files) == 1
+    S2, e2 = cached_support_subset(V)
+    assert np.array_equal(S1, S) and e1 == e and np.array_equal(S2, S) and e2 == e
+    files[0].write_bytes(files[0].read_bytes()[:40])  # truncated
+    S3, e3 = cached_support_subset(V)
+    assert np.array_equal(S3, S) and e3 == e
+    S4, _ = cached_support_subset(V)  # rewritten whole
+    assert np.array_equal(S4, S)

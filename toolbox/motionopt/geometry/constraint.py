@@ -105,6 +105,28 @@ def _root_placement(pt, fid):
     return pt.frame_placement(fid)
 
 
+_SOFT_SUPPORT: dict = {}
+
+
+def soft_support(cm: CollisionModel, b: int, beta: float) -> ca.Function:
+    """c -> soft minimum of c . v over body b's support subset (its frame), as a Function of its
+    own that the rows call (never inlined): their derivatives go through its 3 inputs, so a
+    row's Hessian costs the kinematics plus one 3x3 block, not 64 vertices times the joints
+    (measured on 4 kick pairs: 21k instructions for value, Jacobian and Hessian, against 91k
+    inlined)."""
+    key = (cm.robot, b, float(beta), cm.bodies[b].support_set.tobytes())
+    if key not in _SOFT_SUPPORT:
+        from ..cache import content_hash
+
+        c = ca.SX.sym("c", 3)
+        x = ca.mtimes(ca.DM(cm.bodies[b].support_set), c)
+        m = ca.mmin(x)
+        value = m - ca.log(ca.sum1(ca.exp(-beta * (x - m)))) / beta
+        name = f"mo_support_{b}_{content_hash(*map(str, key[:3]), key[3], length=8)}"
+        _SOFT_SUPPORT[key] = ca.Function(name, [c], [value], {"never_inline": True})
+    return _SOFT_SUPPORT[key]
+
+
 def pair_gaps(pt, cm: CollisionModel, pairs, frames, pp, beta: float):
     """SX column of the soft-min gaps of `pairs` at a point (pp: their constants)."""
     rows = []
@@ -115,11 +137,8 @@ def pair_gaps(pt, cm: CollisionModel, pairs, frames, pp, beta: float):
         Rb, pb = _root_placement(pt, frames[b])
         R = ca.mtimes(Ra.T, Rb)
         p = ca.mtimes(Ra.T, pb - pa)
-        B = cm.bodies[b]
         nb = ca.mtimes(R.T, n)        # n in b's frame: n . (R v + p) = (R^T n) . v + n . p
-        x = ca.mtimes(ca.DM(B.support_set), nb) + ca.dot(n, p)
-        m = ca.mmin(x)
-        rows.append(m - ca.log(ca.sum1(ca.exp(-beta * (x - m)))) / beta - B.support_error - h)
+        rows.append(soft_support(cm, b, beta)(nb) + ca.dot(n, p) - cm.bodies[b].support_error - h)
     return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
 
