@@ -46,7 +46,7 @@ discretization:
   integration_points: 121
   constraint_points: 25
   dense_factor: 10
-  refinement: {enabled: true, tolerance: 0.01, max_rounds: 4}
+  refinement: {enabled: true, tolerance: 0.01, max_rounds: 6}   # one run of three needed 4 rounds and still had 4.3% between points (docs/index.md)
 friction:
   enabled: true
   c_r: 100.0
