@@ -44,17 +44,9 @@ class FallMonitor:
         self.fall_height, self.fall_tilt = float(fall_height), float(fall_tilt)
 
     def reference_at(self, t: float):
-        from bisect import bisect_right
+        from .sources import linear_row
 
-        grid, table = self._grid, self._table
-        if t <= grid[0] or len(grid) == 1:
-            row = table[0]
-        elif t >= grid[-1]:
-            row = table[-1]
-        else:
-            k = bisect_right(grid, t) - 1
-            s = (t - grid[k]) / (grid[k + 1] - grid[k])
-            row = table[k] + s * (table[k + 1] - table[k])
+        row = linear_row(self._grid, self._table, t)
         a = row[1:]
         return float(row[0]), a / np.sqrt(a @ a)
 

@@ -24,6 +24,18 @@ import numpy as np
 from ..errors import UserError
 
 
+
+def linear_row(grid: list, table: np.ndarray, t: float) -> np.ndarray:
+    """Row of `table` (one per grid time) linearly interpolated at t, held at the first and last
+    rows outside the grid: the reference tracks the stabilizer and the fall monitor follow."""
+    if len(grid) == 1 or t <= grid[0]:
+        return table[0]
+    if t >= grid[-1]:
+        return table[-1]
+    k = bisect_right(grid, t) - 1
+    s = (t - grid[k]) / (grid[k + 1] - grid[k])
+    return table[k] + s * (table[k + 1] - table[k])
+
 @dataclass(frozen=True)
 class Setpoint:
     """Reference joint position, velocity and feed-forward torque at time t, joint order."""

@@ -26,13 +26,13 @@ though the kick's support CoP still touches the sole edge for a moment). Gains: 
 
 from __future__ import annotations
 
-from bisect import bisect_right
 from dataclasses import dataclass, fields
 
 import numpy as np
 
 from ..errors import UserError
 from .controller import JointCommand
+from .sources import linear_row
 
 
 @dataclass(frozen=True)
@@ -116,15 +116,7 @@ class _Track:
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
         """(CoM, CoM velocity, base pose, contact -> normal force) at t."""
-        grid, table = self.grid, self.table
-        if len(grid) == 1 or t <= grid[0]:
-            row = table[0]
-        elif t >= grid[-1]:
-            row = table[-1]
-        else:
-            k = bisect_right(grid, t) - 1
-            s = (t - grid[k]) / (grid[k + 1] - grid[k])
-            row = table[k] + s * (table[k + 1] - table[k])
+        row = linear_row(self.grid, self.table, t)
         pose = row[6:13].copy()
         pose[3:] /= np.linalg.norm(pose[3:])
         return row[0:3], row[3:6], pose, {c: float(row[13 + i]) for i, c in enumerate(self.contacts)}
