@@ -112,8 +112,8 @@ def soft_support(cm: CollisionModel, b: int, beta: float) -> ca.Function:
     """c -> soft minimum of c . v over body b's support subset (its frame), as a Function of its
     own that the rows call (never inlined): their derivatives go through its 3 inputs, so a
     row's Hessian costs the kinematics plus one 3x3 block, not 64 vertices times the joints
-    (measured on 4 kick pairs: 21k instructions for value, Jacobian and Hessian, against 91k
-    inlined)."""
+    (benchmarks/collision_rows.py: 4 kick pairs' rows, Jacobian and Hessian in 30k
+    instructions, against 99k inlined)."""
     key = (cm.robot, b, float(beta), cm.bodies[b].support_set.tobytes())
     if key not in _SOFT_SUPPORT:
         from ..cache import content_hash
