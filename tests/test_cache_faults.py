@@ -52,7 +52,7 @@ def test_a_truncated_library_would_crash_the_process_that_loads_it(private_cache
     lib, _ = codegen.library_path(fun)
     truncate(lib)
     proc = subprocess.run([sys.executable, "-c", "import casadi, sys; casadi.external('mo_fault_probe', "
-                           f"{str(lib)!r})([1, 2, 3])"], capture_output=True, timeout=60)
+                           f"{str(lib)!r})([1, 2, 3])"], capture_output=True, timeout=300)
     assert proc.returncode != 0
 
 

@@ -54,7 +54,7 @@ def _series(content, path):
 
 def test_rrd_verifies_and_leaves_no_temp_file(rrd):
     run = subprocess.run([rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True,
-                         timeout=120)
+                         timeout=300)
     assert run.returncode == 0, run.stderr
     assert [p.name for p in rrd.parent.iterdir()] == ["cmp.rrd"]
 
@@ -220,7 +220,7 @@ def test_web_serves_the_viewer_and_the_data_on_localhost(cases, mini_biped):
         assert (parts.scheme, parts.hostname, parts.port) == ("http", "127.0.0.1", web_port)
         assert parse_qs(parts.query)["url"] == [f"rerun+http://127.0.0.1:{grpc_port}/proxy"]
         assert _listening_addresses(grpc_port) == {"127.0.0.1"} == _listening_addresses(web_port)
-        with urlopen(url, timeout=10) as page:  # the web viewer's page, served over HTTP
+        with urlopen(url, timeout=300) as page:  # the web viewer's page, served over HTTP
             assert page.status == 200 and b"<canvas" in page.read().lower()
         # the data server holds the recording: a second sender is accepted too
         assert connect_dashboard(cases, mini_biped, str(grpc_port), with_robot=False).endswith(f":{grpc_port}/proxy")

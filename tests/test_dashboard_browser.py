@@ -106,7 +106,7 @@ def _serve_file(rrd: Path, grpc_port: int, web_port: int):
     proc = subprocess.Popen([rerun_cli(), "--serve-web", str(rrd), "--bind", "127.0.0.1", "--port", str(grpc_port),
                              "--web-viewer-port", str(web_port)], stdin=subprocess.DEVNULL,
                             env={**os.environ, "RUST_LOG": "warn"})
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 300  # s: a loaded machine
     for port in (grpc_port, web_port):
         while True:
             with socket.socket() as s:

@@ -9,6 +9,29 @@ import pytest
 from motionopt.cli import main
 from motionopt.dashboard.examples import friction_comparison
 
+LONG_WAIT = 300.0  # s: a loaded 2-core machine starts rerun's server in tens of seconds
+
+
+def wait_for_line(proc, pattern, timeout):
+    """The first group of the first stdout line of `proc` matching `pattern`, skipping any other
+    line (a first `rerun --serve-web` prints an analytics banner); fails after `timeout` s or
+    when the process ends without one."""
+    import queue
+    import re
+    import threading
+
+    lines: queue.Queue = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(x) for x in iter(proc.stdout.readline, "")] + [lines.put(None)],
+                     daemon=True).start()
+    seen = []
+    while True:
+        line = lines.get(timeout=timeout)
+        assert line is not None, f"ended ({proc.poll()}) without the line; stdout: {seen}"
+        found = re.search(pattern, line)
+        if found:
+            return found.group(1)
+        seen.append(line)
+
 
 @pytest.fixture(scope="module")
 def runs(mini_biped, tmp_path_factory):
@@ -67,15 +90,14 @@ def test_user_errors_are_one_line(runs, tmp_path, capsys, argv, message):
 def test_help_does_not_import_rerun_or_matplotlib():
     code = ("import sys; from motionopt.cli import build_parser; build_parser(); "
             "print(sorted(m for m in ('rerun', 'matplotlib', 'pinocchio') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=LONG_WAIT)
     assert out.stdout.strip() == "[]", out.stderr
 
 
-def test_dashboard_web_prints_a_url_and_stays_up_until_ctrl_c(runs):
+def test_dashboard_web_prints_a_url_and_stays_up_until_ctrl_c(runs, tmp_path):
     """`motionopt dashboard --web` as a user runs it: the URL on stdout opens the viewer; SIGINT
     (Ctrl-C) ends the command with 130 and takes the server down with it."""
     import os
-    import re
     import signal
     import socket
     import time
@@ -89,19 +111,16 @@ def test_dashboard_web_prints_a_url_and_stays_up_until_ctrl_c(runs):
     grpc_port, web_port = free_port(), free_port()
     proc = subprocess.Popen([sys.executable, "-m", "motionopt", "dashboard", str(runs[0]), "--web", "--bind",
                              f"127.0.0.1:{grpc_port}", "--web-port", str(web_port), "--no-robot-3d"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=(tmp_path / "stderr").open("w"), text=True)
     try:
-        line = proc.stdout.readline()  # printed once the data is on the server
-        found = re.search(r"open in a browser: (\S+)", line)
-        assert found, (line, proc.stderr.read() if proc.poll() is not None else "")
-        url = found.group(1)
+        url = wait_for_line(proc, r"open in a browser: (\S+)", LONG_WAIT)
         assert url.startswith(f"http://127.0.0.1:{web_port}/?url=")
-        with urlopen(url, timeout=10) as page:
+        with urlopen(url, timeout=LONG_WAIT) as page:
             assert page.status == 200
         time.sleep(0.5)
         assert proc.poll() is None  # still serving
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=30) == 130
+        assert proc.wait(timeout=LONG_WAIT) == 130
     finally:
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)

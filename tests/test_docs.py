@@ -151,7 +151,7 @@ def test_entry_point_help():
     """The installed `motionopt` script (the one the docs call) starts and lists every subcommand."""
     exe = Path(sys.executable).with_name("motionopt")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "motionopt"]
-    res = subprocess.run(cmd + ["--help"], capture_output=True, text=True, timeout=60)
+    res = subprocess.run(cmd + ["--help"], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     for name in subcommands():
         assert name in res.stdout

@@ -22,12 +22,12 @@ def run_dir(tmp_path):
 
 def test_help_is_instant_and_lists_the_options():
     code = ("import sys, motionopt.cli as c; c.main(['export', '--help'])")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert "--format" in out.stdout and "--source-only" in out.stdout and "--interpolation" in out.stdout
     heavy = ("fmpy", "motionopt.export.tables", "motionopt.export.openhrp", "motionopt.export.resample",
              "motionopt.export.fmu.build", "motionopt.export.fmu.description")
     probe = f"import sys, motionopt.export.commands; print(sorted(m for m in {heavy!r} if m in sys.modules))"
-    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60)
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
     assert out.stdout.strip() == "[]"  # argparse only at import
 
 

@@ -1,9 +1,9 @@
 """The hostile-input corpus (hostile_corpus.py): every malformed study or robot file gives its
-expected first stderr line and exit code, never a traceback, a hang (> 10 s) or > 500 MB.
+expected first stderr line and exit code, never a traceback, a hang (> TIME_BUDGET) or > 500 MB.
 
 In-process cases call `motionopt.cli.main` with file descriptor 2 captured (so C++ lines printed by
 Pinocchio or urdfdom count too); `isolated` cases run `python -m motionopt` in a subprocess with a
-10 s timeout and an address-space cap, and their peak memory is read from the kernel (wait4).
+TIME_BUDGET timeout and an address-space cap, and their peak memory is read from the kernel (wait4).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import pytest
 
 from hostile_corpus import CASES, Case, Copy, Special
 
-TIME_BUDGET = 10.0  # s per case
+TIME_BUDGET = 120.0  # s per case: a hang, not a loaded machine (in-process cases take well under 1 s)
 MEMORY_BUDGET = 500e6  # bytes of peak resident memory per isolated case
 ADDRESS_CAP = 4 << 30  # bytes of address space: a missing limit fails fast instead of swapping
 

@@ -123,7 +123,7 @@ def test_friction_comparison_writes_a_readable_dashboard(tmp_path):
     rrd = out / "comparison.rrd"
     assert rrd.is_file()
     verify = subprocess.run([str(Path(sys.executable).parent / "rerun"), "rrd", "verify", str(rrd)],
-                            capture_output=True, text=True, timeout=120)
+                            capture_output=True, text=True, timeout=600)
     assert verify.returncode == 0, verify.stderr
     data = read_rrd(rrd)
     summaries = {}

@@ -76,15 +76,55 @@ def test_chosen_wrench_beats_one_hand_and_a_given_one(case):
         assert how3 == "preferred" and np.array_equal(w3, w)
 
 
+def _lp_optimum(robot, tau0, B, qd) -> float:
+    """The smallest worst ratio over all wrenches, by HiGHS's interior-point method (the code
+    uses its simplex): min t s.t. |tau0 + B w| <= t u_max, |tau0 + B w + k qd| <= t u_max."""
+    from scipy.optimize import linprog
+
+    act = robot.actuators
+    m = B.shape[1]
+    A, b = [], []
+    for shift in (np.zeros_like(tau0), act.u_max / act.qd_max * qd):
+        for sgn in (1.0, -1.0):
+            A.append(np.hstack([sgn * B, -act.u_max[:, None]]))
+            b.append(-sgn * (tau0 + shift))
+    lp = linprog(np.r_[np.zeros(m), 1.0], A_ub=np.vstack(A), b_ub=np.concatenate(b),
+                 bounds=[(None, None)] * m + [(0, None)], method="highs-ipm")
+    assert lp.status == 0
+    return float(lp.fun)
+
+
 def test_minimax_is_the_smallest_worst_ratio(case):
-    """Over random wrenches around the chosen one, none has a smaller worst ratio than the
-    minimax wrench (scaled limits make the least-squares step fail, so the LP runs)."""
+    """On limits where the grasp wrench decides (the arms' limits scaled down, every other
+    joint's up, so the worst joint is one the wrench moves) the chosen wrench's worst ratio is
+    the LP optimum found independently, and no random wrench around it does better."""
     robot, qf, vf, af, vj, feet, tau0, B = case
     from dataclasses import replace
-    tight = replace(robot, actuators=replace(robot.actuators, u_max=robot.actuators.u_max * 0.05))
+    moved = np.abs(B).max(axis=1) > 1e-9 * np.abs(B).max()
+    act = robot.actuators
+    tight = replace(robot, actuators=replace(act, u_max=act.u_max * np.where(moved, 0.05, 100.0),
+                                             qd_max=act.qd_max * np.where(moved, 1.0, 100.0)))
     w, r, how = choose_grasp_wrench(tight, tau0, B, vj)
-    assert how == "minimax" and r > 1.0
+    assert r > 1.0 and how == "minimax"
+    tau = tau0 + B @ w
+    t = tight.actuators
+    per_joint = np.maximum(np.abs(tau), np.abs(tau + t.u_max / t.qd_max * vj)) / t.u_max
+    assert moved[int(np.argmax(per_joint))]          # the wrench matters at the worst joint
+    assert abs(r - _lp_optimum(tight, tau0, B, vj)) < 1e-6 * r
+    assert r < 0.9 * worst_ratio(tight, tau0, vj)   # far better than one hand carrying it all
     rng = np.random.default_rng(0)
     for _ in range(200):
         trial = w + rng.standard_normal(6) * np.r_[5.0, 5.0, 5.0, 0.5, 0.5, 0.5]
-        assert worst_ratio(tight, tau0 + B @ trial, vj) >= r - 1e-9
+        assert worst_ratio(tight, tau0 + B @ trial, vj) >= r * (1.0 - 1e-9)
+
+
+def test_a_tie_to_round_off_keeps_the_earlier_candidate():
+    """Where every wrench is optimal (the worst joint is one no wrench moves), two solvers'
+    optima differ by round-off only: the earlier candidate (least squares) is kept."""
+    from motionopt.post.grasps import TIE, _best
+
+    a, b = np.zeros(6), np.ones(6)
+    w, r, how = _best([(28.08429407048576, a, "least_squares"), (28.08429407048564, b, "minimax")])
+    assert how == "least_squares" and np.array_equal(w, a)
+    w, r, how = _best([(28.0 * (1 + 10 * TIE), a, "least_squares"), (28.0, b, "minimax")])
+    assert how == "minimax"

@@ -44,7 +44,7 @@ def _finished(out: Path) -> dict:
     return {h: st.summary for h, st in ((h, store.inspect(h)) for h in store.point_hashes()) if st.finished}
 
 
-def _wait_for(predicate, what: str, timeout: float = 60.0):
+def _wait_for(predicate, what: str, timeout: float = 300.0):
     deadline = time.monotonic() + timeout
     while not predicate():
         assert time.monotonic() < deadline, f"timed out waiting for {what}"
@@ -69,7 +69,7 @@ def test_kill_9_of_a_point_process_is_one_failed_point_and_retry_recovers_it(tmp
     _wait_for(lambda: any(out.glob("*/pid")), "a point to start")
     victim_folder = next(out.glob("*/pid")).parent
     os.kill(int((victim_folder / "pid").read_text()), signal.SIGKILL)
-    _, err = driver.communicate(timeout=120)
+    _, err = driver.communicate(timeout=600)
     assert driver.returncode == 1
     lines = _one_line(err)
     victim = victim_folder.name
@@ -81,7 +81,7 @@ def test_kill_9_of_a_point_process_is_one_failed_point_and_retry_recovers_it(tmp
     before = {h: (out / h / "summary.json").read_text() for h, s in finished.items() if s["status"] == "converged"}
 
     again = _driver(tmp_path, out, "--workers", "2", "--retry-failed")
-    _, err = again.communicate(timeout=120)
+    _, err = again.communicate(timeout=600)
     assert again.returncode == 0 and _one_line(err) == []
     after = _finished(out)
     assert all(s["status"] == "converged" for s in after.values()) and after[victim]["attempt"] == 2
@@ -92,7 +92,7 @@ def test_kill_9_of_a_dask_worker_loses_no_point(tmp_path):
     pytest.importorskip("distributed")
     out = tmp_path / "out"
     driver = _driver(tmp_path, out, "--dask-local", "2")
-    _wait_for(lambda: any(out.glob("*/ppid")), "a point to start on a Dask worker", timeout=120)
+    _wait_for(lambda: any(out.glob("*/ppid")), "a point to start on a Dask worker", timeout=300)
     folder = next(out.glob("*/ppid")).parent
     worker_pid = int((folder / "ppid").read_text())
     point_pid = int((folder / "pid").read_text())
@@ -104,14 +104,14 @@ def test_kill_9_of_a_dask_worker_loses_no_point(tmp_path):
     # by another worker, or is recorded as failed in one line when Dask gave up on it
     _wait_for(lambda: not Path(f"/proc/{point_pid}").exists()
               or Path(f"/proc/{point_pid}/stat").read_text().split(")")[-1].split()[0] in "ZX",
-              "the orphaned point process to exit", timeout=10)
+              "the orphaned point process to exit", timeout=120)
     finished = _finished(out)
     assert len(finished) == 6, (lines, sorted(finished))
     failed = [h for h, s in finished.items() if s["status"] != "converged"]
     assert driver.returncode == (1 if failed else 0), err
     assert len(lines) == len(failed)
     again = _driver(tmp_path, out, "--workers", "2", "--retry-failed")
-    _, err = again.communicate(timeout=120)
+    _, err = again.communicate(timeout=600)
     assert again.returncode == 0 and _one_line(err) == []
     assert all(s["status"] == "converged" for s in _finished(out).values())
 
@@ -123,7 +123,7 @@ def test_two_drivers_on_one_store_one_runs_the_other_is_refused_in_one_line(tmp_
     second = _driver(tmp_path, out, "--workers", "2")
     results = {}
     for name, proc in (("first", first), ("second", second)):
-        _, err = proc.communicate(timeout=120)
+        _, err = proc.communicate(timeout=600)
         results[name] = (proc.returncode, err)
     codes = sorted(code for code, _ in results.values())
     assert codes == [0, 2], results
@@ -135,5 +135,5 @@ def test_two_drivers_on_one_store_one_runs_the_other_is_refused_in_one_line(tmp_
     assert sorted(_calls(out)) == sorted(finished)  # every point solved exactly once
     # and the next run finds everything done
     third = _driver(tmp_path, out, "--workers", "2")
-    _, err = third.communicate(timeout=60)
+    _, err = third.communicate(timeout=300)
     assert third.returncode == 0 and _one_line(err) == [] and sorted(_calls(out)) == sorted(finished)

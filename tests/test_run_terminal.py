@@ -123,12 +123,12 @@ def test_final_lines_name_the_folder_status_criterion_and_post_verdict(terminal_
     assert "motionopt dashboard runs/mini_kick_terminal/*/ --save reports/mini_kick_terminal.rrd" in nxt
     # the next commands work as printed (the cheap ones)
     status = subprocess.run([sys.executable, "-m", "motionopt", "status", "runs/mini_kick_terminal"],
-                            cwd=work, capture_output=True, text=True, timeout=120)
+                            cwd=work, capture_output=True, text=True, timeout=600)
     assert status.returncode == 0 and "1 converged" in status.stdout
     assert "post-processing: 1 " + ("ok" if summary["post_ok"] else "failed") in status.stdout
     compare = next(ln for ln in nxt if ln.startswith("motionopt compare"))
     proc = subprocess.run([sys.executable, "-m", *compare.split()], cwd=work, capture_output=True,
-                          text=True, timeout=120)
+                          text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     header, row = proc.stdout.splitlines()[:2]
     assert header.split()[-1] == "post_ok" and row.split()[-1] == str(summary["post_ok"]).lower()

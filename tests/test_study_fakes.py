@@ -39,7 +39,7 @@ def misbehaving_runner(config, out_dir, warm_start):
     if mode == "field":
         raise FieldError(("constraints", 0, "margin"), "too large for this robot")
     if mode == "sleep":
-        time.sleep(120)
+        time.sleep(900)  # far past any loaded machine's sweep: only the time limit ends it
     if mode == "exit":
         os._exit(3)
     if mode == "sigkill":

@@ -92,7 +92,18 @@ def choose_grasp_wrench(robot, tau0, B, qd, prefer=None):
     if lp.status == 0:
         w = lp.x[:m]
         cands.append((worst_ratio(robot, tau0 + B @ w, qd), w, "minimax"))
-    r, w, how = min(cands, key=lambda c: c[0])
+    return _best(cands)
+
+
+TIE = 1e-9  # relative: worst ratios closer than this are the same optimum (round-off of two solvers)
+
+
+def _best(cands):
+    """(w, r, how) of the smallest worst ratio; a tie to round-off goes to the earliest candidate
+    (preferred, then least squares, then minimax): where the worst joint is one no grasp wrench
+    moves, every wrench is optimal, and the earlier ones are the smoother in time."""
+    r_min = min(c[0] for c in cands)
+    r, w, how = next(c for c in cands if c[0] <= r_min * (1.0 + TIE) + TIE)
     return w, r, how
 
 
