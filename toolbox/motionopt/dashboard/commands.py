@@ -49,9 +49,11 @@ def register(subparsers) -> None:
     p.set_defaults(func=_dashboard)
 
     r = subparsers.add_parser(
-        "report", help="write PNG plots and report.md comparing results",
+        "report", help="write PNG plots, a filmstrip and report.md comparing results",
         description="Write a static comparison report: PNG plots (no display needed) of the "
-                    "dashboard's series and report.md with the table of figures.",
+                    "dashboard's series, filmstrip.png (the robot at a few instants, rendered "
+                    "offscreen by MuJoCo through EGL or OSMesa) and report.md with the table of "
+                    "figures.",
         epilog="Example: motionopt report runs/kick_fr runs/kick_nofr --out reports/kick")
     _add_inputs(r)
     r.add_argument("--out", metavar="DIR",
@@ -175,6 +177,13 @@ def _report(args) -> int:
         from ..study.report import reports_dir, shown_path
 
         args.out = shown_path(reports_dir(default_name(cases)))
-    paths = write_report(cases, robot, args.out)
-    print(f"wrote {paths[0]} and {len(paths) - 1} plots in {args.out}")
+    import sys
+
+    notes: list[str] = []
+    paths = write_report(cases, robot, args.out, notes=notes)
+    for note in notes:
+        print(note, file=sys.stderr)
+    strip = any(p.name == "filmstrip.png" for p in paths)
+    print(f"wrote {paths[0]}, {len(paths) - 1 - strip} plots" + (" and filmstrip.png" if strip else "")
+          + f" in {args.out}")
     return 0

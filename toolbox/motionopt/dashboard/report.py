@@ -309,12 +309,28 @@ def _plot_cop_margin(pairs, robot):
     return fig
 
 
-def write_report(cases, robot, out_dir, summaries=None) -> list[Path]:
-    """Write the PNG plots and `report.md` comparing `cases` on `robot` into `out_dir`.
+def _filmstrip(cases, robot, out: Path, notes):
+    """filmstrip.png (the robot at a few instants, `filmstrip.write_filmstrip`), or None with the
+    reason in `notes` when this machine cannot render offscreen."""
+    from .filmstrip import FILE, RenderUnavailable, write_filmstrip
+
+    try:
+        return readable(write_filmstrip(cases, robot, out / FILE))
+    except RenderUnavailable as exc:
+        notes.append(f"no {FILE}: {exc}")
+        return None
+
+
+def write_report(cases, robot, out_dir, summaries=None, *, filmstrip: bool = True,
+                 notes: list | None = None) -> list[Path]:
+    """Write the PNG plots, the filmstrip and `report.md` comparing `cases` on `robot` into
+    `out_dir`.
 
     cases / summaries: as for `write_dashboard`. Returns the written paths, report.md first.
-    Every file is written atomically (temporary name, then rename).
+    Every file is written atomically (temporary name, then rename). Why a file was not written
+    (no offscreen OpenGL for the filmstrip) is appended to `notes`, one line each.
     """
+    notes = [] if notes is None else notes
     cases = as_cases(cases, summaries)
     series = compute_all(cases, robot)
     out = Path(out_dir)
@@ -348,7 +364,15 @@ def write_report(cases, robot, out_dir, summaries=None) -> list[Path]:
                                    ("cop_margin", SIM_PLOTS[1][1], _plot_cop_margin)):
             written.append(_save(build(simulated, robot), out / f"{stem}.png"))
             plots.append((stem, title))
+    strip = _filmstrip(cases, robot, out, notes) if filmstrip else None
     body = summary_markdown(series, robot, [c.source for c in cases], title="motionopt report")
+    if strip is not None:
+        written.insert(0, strip)
+        body += ("\n## Filmstrip\n\nThe robot at the same instants of each case (soles in orange; a "
+                 "simulated case's plant motion as a blue ghost).\n\n"
+                 f"![Filmstrip of the motion]({strip.name})\n")
+    elif filmstrip:
+        body += "\n## Filmstrip\n\n" + notes[-1] + "\n"
     plot_md = "\n\n".join(f"### {title}\n\n![{title}]({stem}.png)" for stem, title in plots)
     report = readable(write_text_atomic(out / "report.md",
                                         body + "\n## Plots\n\n" + plot_md + "\n"))
