@@ -25,10 +25,10 @@ from ..reference import Reference
 FILE = "filmstrip.png"
 FRAMES = 7                      # instants per row (the issue asks for 6-8)
 FRAME_W, FRAME_H = 220, 300     # pixels of one frame
-LABEL_H, HEAD_H = 22, 24        # the time under each frame, the case label above each row
+LABEL_H, HEAD_H = 32, 24        # the time under each frame, the case label above each row
 BACKENDS = ("egl", "osmesa")    # headless MUJOCO_GL values, tried in this order
 GHOST_GROUP = 3                 # MuJoCo geom group of the simulated robot (hidden without one)
-GHOST_RGBA = (0.15, 0.45, 1.0, 0.38)
+GHOST_RGBA = (0.2, 0.5, 1.0, 0.25)
 ROBOT_RGBA = (0.78, 0.80, 0.84, 1.0)  # for shapes the URDF leaves at Pinocchio's default grey
 BONE_RGBA = (0.30, 0.36, 0.48, 1.0)
 SOLE_RGBA = (0.95, 0.55, 0.1, 1.0)
@@ -261,9 +261,18 @@ def _poses(robot: RobotModel, visual, ref: Reference, idx: np.ndarray, pairs):
     return shapes, soles, None if obj is None else obj[idx]
 
 
-def _camera(points: np.ndarray):
+def _reach(shape) -> float:
+    """How far a shape extends from its frame's origin [m]."""
+    if shape.kind == "mesh":
+        return float(np.max(np.linalg.norm(shape.vertices, axis=1)))
+    if shape.kind == "box":
+        return float(np.linalg.norm(shape.half_sizes))
+    return shape.radius + 0.5 * shape.length
+
+
+def _camera(points: np.ndarray, reach: np.ndarray):
     """A free camera at the fixed angle, aimed at the middle of `points` (every frame's shapes and
-    soles), far enough for all of them to fit in a frame."""
+    soles, each reaching `reach` around it), far enough for all of them to fit in a frame."""
     import mujoco
 
     lo, hi = points.min(axis=0), points.max(axis=0)
@@ -275,7 +284,7 @@ def _camera(points: np.ndarray):
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
     rel = points - centre
-    pad = 0.06 * float(np.max(hi - lo)) + 0.03  # shapes reach beyond their origins
+    pad = reach + 0.02 * float(np.max(hi - lo))
     near = -(rel @ forward)  # how much nearer the camera than the centre
     tan_v = np.tan(np.radians(FOVY) / 2)
     tan_h = tan_v * FRAME_W / FRAME_H
@@ -358,10 +367,12 @@ def _compose(rows, heads, captions, path: Path) -> Path:
         top = frame_box(r, 0)[0]
         fig.text(4 / width, 1 - (top - HEAD_H / 2) / height, head, ha="left", va="center",
                  fontsize=10, fontweight="bold")
-        for c, caption in enumerate(captions[r]):
+        for c, (time, names) in enumerate(captions[r]):
             _, bottom, left, right = frame_box(r, c)
-            fig.text(0.5 * (left + right) / width, 1 - (bottom + LABEL_H / 2) / height, caption,
-                     ha="center", va="center", fontsize=8.5)
+            x = 0.5 * (left + right) / width
+            fig.text(x, 1 - (bottom + 9) / height, time, ha="center", va="center", fontsize=9)
+            fig.text(x, 1 - (bottom + 23) / height, names, ha="center", va="center", fontsize=7,
+                     color="0.35")
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)
     return path
@@ -393,8 +404,7 @@ def write_filmstrip(cases, robot: RobotModel, path, *, frames: int = FRAMES) -> 
         rows_poses.append((poses, ghost))
         heads.append(case.label + ("  (blue ghost: the motion played on the simulation plant)"
                                    if ghost is not None else ""))
-        captions.append([f"t = {t:.2f} s" + (f"  {n}" if (n := _target_names(ref, f)) else "")
-                         for t, f in zip(times, fractions)])
+        captions.append([(f"t = {t:.2f} s", _target_names(ref, f)) for t, f in zip(times, fractions)])
     obj_meta = next((c.reference.meta["object"] for c in cases if c.reference.meta.get("object")), None)
     object_size = None if obj_meta is None else (obj_meta.get("size") or [0.2, 0.2, 0.2])
     rows = _render(robot, shapes, rows_poses, object_size)
@@ -422,13 +432,17 @@ def _render(robot: RobotModel, shapes, rows_poses, object_size):
     """Rendered frames (H, W, 3) uint8 per row; RenderUnavailable when OpenGL fails."""
     choose_backend()
     points = [p[0][..., :3].reshape(-1, 3) for p, _g in rows_poses]
-    points += [s[:, :3][np.isfinite(s[:, 0])] for p, _g in rows_poses for s in p[1].values()]
+    reach = [np.repeat([_reach(s) for s in shapes], p[0].shape[1]) for p, _g in rows_poses]
+    for p, _g in rows_poses:
+        for sole in p[1].values():
+            points.append(sole[:, :3][np.isfinite(sole[:, 0])])
+            reach.append(np.full(len(points[-1]), 0.1))
     ghosts = any(g is not None for _p, g in rows_poses)
     try:
         import mujoco
 
         model = _scene(robot, shapes, ghost=ghosts, object_size=object_size)
-        stage = _Stage(model, _camera(np.concatenate(points)), robot.contacts)
+        stage = _Stage(model, _camera(np.concatenate(points), np.concatenate(reach)), robot.contacts)
     except Exception as exc:  # noqa: BLE001 - a missing or broken GL stack: said in one line
         raise RenderUnavailable(f"offscreen rendering failed (MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}: "
                                 f"{_last_line(str(exc))})") from None
