@@ -1,19 +1,14 @@
 """Filmstrip: the robot at a few instants of each motion, side by side, as one PNG.
 
 Why: a motion seen at a glance, in the report, the README and the docs, without the rerun viewer.
-The geometry is `robot3d`'s (Pinocchio's visual model of the *reduced* robot, posed by the same
-forward kinematics as the optimizer and the dashboard); MuJoCo only draws it, offscreen
-(`mujoco.Renderer` through EGL or OSMesa): one mocap body per visual shape. The plant's spec
-(`simulate.plant.build_spec`) keeps no visual meshes, and posing shapes from Pinocchio needs no
-second URDF-to-MuJoCo joint mapping. MuJoCo is imported inside the functions (and only after the
-OpenGL backend is chosen: mujoco reads MUJOCO_GL once, at import).
+The shapes and their poses come from `robot3d` (Pinocchio, the optimizer's kinematics), the
+pictures from MuJoCo's offscreen renderer (`offscreen.py`, EGL or OSMesa); the frames are put
+side by side with matplotlib, the time under each, one row per case.
 """
 
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,63 +16,15 @@ import numpy as np
 from ..atomic import atomic_path
 from ..model.robot import RobotModel
 from ..reference import Reference
+from .offscreen import (FRAME_H, FRAME_W, RenderUnavailable, Stage, build_scene, choose_backend,
+                        fit_camera, last_line, shape_reach)
+
+__all__ = ["FILE", "RenderUnavailable", "frame_box", "instants", "write_filmstrip"]
 
 FILE = "filmstrip.png"
 FRAMES = 7                      # instants per row (the issue asks for 6-8)
-FRAME_W, FRAME_H = 220, 300     # pixels of one frame
 LABEL_H, HEAD_H = 32, 24        # the time under each frame, the case label above each row
-BACKENDS = ("egl", "osmesa")    # headless MUJOCO_GL values, tried in this order
-GHOST_GROUP = 3                 # MuJoCo geom group of the simulated robot (hidden without one)
-GHOST_RGBA = (0.2, 0.5, 1.0, 0.25)
-ROBOT_RGBA = (0.78, 0.80, 0.84, 1.0)  # for shapes the URDF leaves at Pinocchio's default grey
 BONE_RGBA = (0.30, 0.36, 0.48, 1.0)
-SOLE_RGBA = (0.95, 0.55, 0.1, 1.0)
-OBJECT_RGBA = (0.55, 0.35, 0.2, 1.0)
-AZIMUTH, ELEVATION = -105.0, -15.0  # fixed camera: from the left, a little in front and above
-FOVY = 45.0
-_PROBE = ("import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\".1\"/>"
-          "</worldbody></mujoco>'); r = mujoco.Renderer(m, 8, 8); d = mujoco.MjData(m); "
-          "mujoco.mj_forward(m, d); r.update_scene(d); r.render(); r.close()")
-_BACKEND: list = []             # the probe's verdict, once per process: [backend or None, reason]
-
-
-class RenderUnavailable(RuntimeError):
-    """No filmstrip can be drawn here; the message says why in one line."""
-
-
-def choose_backend() -> str:
-    """The MUJOCO_GL backend to render with: the variable when set (or when mujoco is already
-    imported: its choice is made), else the first of `BACKENDS` a child process renders with,
-    then set in this process's environment. RenderUnavailable when none works."""
-    if os.environ.get("MUJOCO_GL") or "mujoco" in sys.modules:
-        return os.environ.get("MUJOCO_GL", "")
-    if not _BACKEND:
-        reasons = []
-        for backend in BACKENDS:
-            env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}
-            env["MUJOCO_GL"] = backend
-            try:
-                run = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
-                                     text=True, timeout=120)
-                problem = None if run.returncode == 0 else _last_line(run.stderr)
-            except subprocess.TimeoutExpired:
-                problem = "no answer in 120 s"
-            if problem is None:
-                _BACKEND[:] = [backend, ""]
-                break
-            reasons.append(f"{backend}: {problem}")
-        else:
-            _BACKEND[:] = [None, "; ".join(reasons)]
-    if _BACKEND[0] is None:
-        raise RenderUnavailable(f"no offscreen OpenGL ({_BACKEND[1]}; install libegl1 or libosmesa6 "
-                                "and PyOpenGL)")
-    os.environ["MUJOCO_GL"] = _BACKEND[0]
-    return _BACKEND[0]
-
-
-def _last_line(text: str) -> str:
-    lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
-    return lines[-1][:200] if lines else "failed"
 
 
 def instants(reference: Reference, n: int = FRAMES) -> np.ndarray:
@@ -101,69 +48,6 @@ def _nearest(t: np.ndarray, times: np.ndarray) -> np.ndarray:
     idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
     before = np.clip(idx - 1, 0, len(t) - 1)
     return np.where(np.abs(t[before] - times) < np.abs(t[idx] - times), before, idx)
-
-
-def _add_shape(spec, shape, name: str, rgba, group: int):
-    """One mocap body carrying one visual shape (geometry in the body's frame, no collisions)."""
-    import mujoco
-
-    body = spec.worldbody.add_body(name=name, mocap=True)
-    geom = dict(rgba=list(rgba), group=group, contype=0, conaffinity=0)
-    if shape.kind == "mesh":
-        mesh = spec.add_mesh(name=f"{name}_mesh")
-        mesh.uservert = shape.vertices.astype(float).ravel().tolist()
-        mesh.userface = shape.triangles.astype(int).ravel().tolist()
-        mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh.name, **geom)
-    elif shape.kind == "box":
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(shape.half_sizes), **geom)
-    elif shape.kind in ("cylinder", "capsule"):
-        kind = mujoco.mjtGeom.mjGEOM_CYLINDER if shape.kind == "cylinder" else mujoco.mjtGeom.mjGEOM_CAPSULE
-        body.add_geom(type=kind, size=[shape.radius, 0.5 * shape.length, 0], **geom)
-    else:
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[shape.radius, 0, 0], **geom)
-
-
-def _shape_rgba(shape, default_grey: bool):
-    return ROBOT_RGBA if default_grey and shape.index >= 0 else shape.color
-
-
-def _scene(robot: RobotModel, shapes, *, ghost: bool, object_size):
-    """The compiled MuJoCo model: floor, light, robot (and ghost) shapes, sole plates, object."""
-    import mujoco
-
-    spec = mujoco.MjSpec()
-    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-    spec.visual.global_.offwidth, spec.visual.global_.offheight = FRAME_W, FRAME_H
-    spec.visual.quality.shadowsize = 2048
-    spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
-    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
-    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, width=64, height=64,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[1, 1, 1], rgb2=[0.88, 0.91, 0.95])
-    tex = spec.add_texture(name="floor_grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                           builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=64, height=64,
-                           rgb1=[1.0, 1.0, 1.0], rgb2=[0.9, 0.91, 0.92])
-    spec.add_material(name="floor", textures=["", tex.name], texrepeat=[8, 8], reflectance=0.0,
-                      specular=0.0, emission=0.35)
-    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[4, 4, 0.05], material="floor",
-                            contype=0, conaffinity=0)
-    spec.worldbody.add_light(pos=[1.0, 1.5, 4.0], dir=[-0.25, -0.35, -1.0], diffuse=[0.55] * 3,
-                             castshadow=True, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    grey = all(np.allclose(s.color, (0.9, 0.9, 0.9, 1.0)) for s in shapes if s.index >= 0)
-    for k, shape in enumerate(shapes):
-        _add_shape(spec, shape, f"ref_{k}", _shape_rgba(shape, grey), 0)
-        if ghost:
-            _add_shape(spec, shape, f"ghost_{k}", GHOST_RGBA, GHOST_GROUP)
-    for cname, contact in robot.contacts.items():
-        s = contact.sole
-        body = spec.worldbody.add_body(name=f"sole_{cname}", mocap=True)
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, rgba=list(SOLE_RGBA), contype=0, conaffinity=0,
-                      size=[0.5 * (s.x_pos + s.x_neg) + 0.015, 0.5 * (s.y_pos + s.y_neg) + 0.015, 0.001])
-    if object_size is not None:
-        body = spec.worldbody.add_body(name="object", mocap=True)
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.5 * float(x) for x in object_size],
-                      rgba=list(OBJECT_RGBA), contype=0, conaffinity=0)
-    return spec.compile()
 
 
 def _wxyz(xyzw: np.ndarray) -> np.ndarray:
@@ -261,83 +145,6 @@ def _poses(robot: RobotModel, visual, ref: Reference, idx: np.ndarray, pairs):
     return shapes, soles, None if obj is None else obj[idx]
 
 
-def _reach(shape) -> float:
-    """How far a shape extends from its frame's origin [m]."""
-    if shape.kind == "mesh":
-        return float(np.max(np.linalg.norm(shape.vertices, axis=1)))
-    if shape.kind == "box":
-        return float(np.linalg.norm(shape.half_sizes))
-    return shape.radius + 0.5 * shape.length
-
-
-def _camera(points: np.ndarray, reach: np.ndarray):
-    """A free camera at the fixed angle, aimed at the middle of `points` (every frame's shapes and
-    soles, each reaching `reach` around it), far enough for all of them to fit in a frame."""
-    import mujoco
-
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = 0.5 * (lo + hi)
-    centre[2] = 0.5 * (min(lo[2], 0.0) + hi[2])
-    az, el = np.radians(AZIMUTH), np.radians(ELEVATION)
-    forward = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
-    right = np.cross(forward, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    rel = points - centre
-    pad = reach + 0.02 * float(np.max(hi - lo))
-    near = -(rel @ forward)  # how much nearer the camera than the centre
-    tan_v = np.tan(np.radians(FOVY) / 2)
-    tan_h = tan_v * FRAME_W / FRAME_H
-    cam = mujoco.MjvCamera()
-    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.lookat[:] = centre
-    cam.azimuth, cam.elevation = AZIMUTH, ELEVATION
-    cam.distance = float(np.max(near + np.maximum((np.abs(rel @ up) + pad) / tan_v,
-                                                  (np.abs(rel @ right) + pad) / tan_h)))
-    return cam
-
-
-class _Stage:
-    """The compiled scene, its renderer and camera; `draw` poses every body and renders a frame."""
-
-    def __init__(self, model, camera, contacts):
-        import mujoco
-
-        self.model, self.camera, self.contacts = model, camera, tuple(contacts)
-        self.data = mujoco.MjData(model)
-        self.renderer = mujoco.Renderer(model, FRAME_H, FRAME_W)
-        self.option = mujoco.MjvOption()
-
-    def _mocap(self, name: str) -> int:
-        return int(self.model.body(name).mocapid[0])
-
-    def _place(self, name: str, pose) -> None:
-        k = self._mocap(name)
-        if pose is None or not np.all(np.isfinite(pose)):
-            self.data.mocap_pos[k] = (1e3, 1e3, -1e3)  # out of sight
-            return
-        self.data.mocap_pos[k], self.data.mocap_quat[k] = pose[:3], pose[3:]
-
-    def draw(self, shapes, soles, obj, ghost=None) -> np.ndarray:
-        import mujoco
-
-        for i in range(shapes.shape[0]):
-            self._place(f"ref_{i}", shapes[i])
-            if ghost is not None:
-                self._place(f"ghost_{i}", ghost[i])
-        for cname in self.contacts:
-            self._place(f"sole_{cname}", soles.get(cname))
-        if obj is not None:
-            self._place("object", obj)
-        self.option.geomgroup[GHOST_GROUP] = int(ghost is not None)
-        mujoco.mj_kinematics(self.model, self.data)
-        self.renderer.update_scene(self.data, camera=self.camera, scene_option=self.option)
-        return self.renderer.render().copy()
-
-    def close(self) -> None:
-        self.renderer.close()
-
-
 GAP = 4  # white pixels between frames
 
 
@@ -432,7 +239,7 @@ def _render(robot: RobotModel, shapes, rows_poses, object_size):
     """Rendered frames (H, W, 3) uint8 per row; RenderUnavailable when OpenGL fails."""
     choose_backend()
     points = [p[0][..., :3].reshape(-1, 3) for p, _g in rows_poses]
-    reach = [np.repeat([_reach(s) for s in shapes], p[0].shape[1]) for p, _g in rows_poses]
+    reach = [np.repeat([shape_reach(s) for s in shapes], p[0].shape[1]) for p, _g in rows_poses]
     for p, _g in rows_poses:
         for sole in p[1].values():
             points.append(sole[:, :3][np.isfinite(sole[:, 0])])
@@ -441,11 +248,11 @@ def _render(robot: RobotModel, shapes, rows_poses, object_size):
     try:
         import mujoco
 
-        model = _scene(robot, shapes, ghost=ghosts, object_size=object_size)
-        stage = _Stage(model, _camera(np.concatenate(points), np.concatenate(reach)), robot.contacts)
+        model = build_scene(robot, shapes, ghost=ghosts, object_size=object_size)
+        stage = Stage(model, fit_camera(np.concatenate(points), np.concatenate(reach)), robot.contacts)
     except Exception as exc:  # noqa: BLE001 - a missing or broken GL stack: said in one line
         raise RenderUnavailable(f"offscreen rendering failed (MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}: "
-                                f"{_last_line(str(exc))})") from None
+                                f"{last_line(str(exc))})") from None
     try:
         rows = []
         for (shapes, soles, obj), ghost in rows_poses:
@@ -456,3 +263,4 @@ def _render(robot: RobotModel, shapes, rows_poses, object_size):
     finally:
         stage.close()
     return rows
+
