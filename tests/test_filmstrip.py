@@ -49,7 +49,8 @@ def runs(mini_biped, tmp_path_factory):
         folder.mkdir()
         case.reference.save(folder / "reference.npz")
         if k == 0:
-            perturbed_motion(case.reference).save(folder / "simulated.npz")
+            sim = perturbed_motion(case.reference, oversample=1)  # the report plots its contacts too
+            replace(sim, wrenches=case.reference.wrenches).save(folder / "simulated.npz")
         (folder / "summary.json").write_text(json.dumps({"status": "converged"}))
         out.append(folder)
     return out
