@@ -14,12 +14,16 @@ Conventions (docs/README.md):
   or be a field path of the study schema (``post.rate``);
 * complete studies shown as YAML in the guide validate against the robot, and a quoted
   ``studies/<name>.yaml`` equals the file;
-* the summary.json fields the guide lists are the ones the pipeline and the store write.
+* the summary.json fields the guide lists are the ones the pipeline and the store write;
+* every image a doc shows (``![...](path.png)``) exists, is under 300 kB, and is listed in
+  ``docs/images/manifest.json`` (written by ``docs/images/make_images.py``) with the study file
+  that made it, which exists, and the commit, a commit of this repository when it is a git checkout.
 """
 
 from __future__ import annotations
 
 import ast
+import json
 import dataclasses
 import glob
 import importlib
@@ -423,3 +427,35 @@ def test_summary_fields_match_the_code():
     store = _string_keys(PKG / "study" / "executor.py")
     unknown = documented - runner - store - {"runner_warm_start"}
     assert not unknown, f"docs/index.md lists summary fields nobody writes: {sorted(unknown)}"
+
+
+# ---------------------------------------------------------------------------------------------
+# images
+
+IMAGE = re.compile(r"!\[[^\]]*\]\(([^)\s]+\.png)\)")
+MANIFEST = REPO / "docs" / "images" / "manifest.json"
+MAX_IMAGE_BYTES = 300_000
+IMAGES = [(rel(p), m.group(1)) for p in ALL_DOCS for m in IMAGE.finditer(prose(p))
+          if "://" not in m.group(1)]
+
+
+def test_docs_show_images():
+    shown = {(REPO / d).parent.joinpath(t).resolve().name for d, t in IMAGES}
+    assert {"kick.png"} <= shown, "README.md / docs/index.md show no filmstrip"
+
+
+@pytest.mark.parametrize("doc, target", IMAGES, ids=[f"{d}:{t}" for d, t in IMAGES])
+def test_doc_image_exists_and_was_made_from_a_study(doc, target):
+    path = ((REPO / doc).parent / target).resolve()
+    assert path.is_file(), f"{doc} shows {target}, which does not exist"
+    assert path.stat().st_size < MAX_IMAGE_BYTES, f"{target}: {path.stat().st_size} bytes"
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", target
+    manifest = json.loads(MANIFEST.read_text(encoding="utf-8"))
+    entry = manifest.get(str(path.relative_to(MANIFEST.parent)))
+    assert entry, f"{target} is not in {rel(MANIFEST)} (run docs/images/make_images.py)"
+    assert (REPO / entry["study"]).is_file(), f"{target} was made from {entry['study']}, which does not exist"
+    assert re.fullmatch(r"[0-9a-f]{7,40}", entry["commit"]), entry
+    if (REPO / ".git").exists() and shutil.which("git"):
+        found = subprocess.run(["git", "cat-file", "-e", f"{entry['commit']}^{{commit}}"], cwd=REPO,
+                               capture_output=True)
+        assert found.returncode == 0, f"{target}: commit {entry['commit']} is not in this repository"
