@@ -20,8 +20,8 @@ def write_dashboard(cases, robot, path, summaries=None, **options):
     return _write(cases, robot, path, summaries=summaries, **options)
 
 
-def write_report(cases, robot, out_dir, summaries=None):
-    """Write PNG plots and `report.md` comparing `cases` (see `report.write_report`)."""
+def write_report(cases, robot, out_dir, summaries=None, **options):
+    """Write PNG plots, the filmstrip and `report.md` comparing `cases` (see `report.write_report`)."""
     from .report import write_report as _write
 
-    return _write(cases, robot, out_dir, summaries=summaries)
+    return _write(cases, robot, out_dir, summaries=summaries, **options)
