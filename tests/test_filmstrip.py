@@ -143,3 +143,54 @@ def test_report_without_gl_says_why_in_one_line(runs, tmp_path):
     assert not (out / "filmstrip.png").exists()
     assert (out / "joint_angles.png").is_file() and (out / "tracking_error.png").is_file()
     assert "no filmstrip.png" in (out / "report.md").read_text()
+
+
+def test_view_azimuth_looks_across_the_movement_from_the_movers_side():
+    """A foot swinging along x on the +y side: seen from +y (azimuth -90, looking along -y); along
+    y on the -x side: from -x (azimuth 0); a still robot: along +y; a trunk's many slightly moving
+    frames do not turn the view away from the foot's movement."""
+    from motionopt.dashboard.filmstrip import view_azimuth
+
+    s = np.sin(np.linspace(0, np.pi, 30))
+    still = np.zeros((1, 30, 3))
+    foot_x = np.stack([0.3 * s, np.full(30, 0.1), 0.05 * s], axis=-1)[None]
+    assert view_azimuth(np.concatenate([still, foot_x])) == -90.0
+    foot_y = np.stack([np.full(30, -0.1), 0.3 * s, 0 * s], axis=-1)[None]
+    assert view_azimuth(np.concatenate([still, foot_y])) == 0.0
+    assert view_azimuth(np.concatenate([still, still + 1])) == 90.0
+    trunk = np.stack([np.zeros(30), 0.1 * s, np.ones(30)], axis=-1)[None].repeat(50, axis=0)
+    assert view_azimuth([np.concatenate([trunk, foot_x])]) == -90.0
+    # two cases whose still arms differ: no movement; each case's own swing decides
+    assert view_azimuth([np.concatenate([still, foot_x]), np.concatenate([still + [0.3, 0.0, 0.0], foot_x])]) == -90.0
+
+
+def test_project_finds_what_mujoco_draws(gl):
+    """The trace and the close-up's box are drawn where the renderer puts the points: a small red
+    sphere's pixels centre on `project`'s pixel, in the frame and in a narrower close-up."""
+    from motionopt.dashboard.offscreen import (FRAME_H, FRAME_W, choose_backend, close_up, fit_camera,
+                                               project)
+
+    choose_backend()  # before mujoco's import, which reads MUJOCO_GL
+    import mujoco
+
+    point = np.array([0.3, -0.2, 0.8])
+    model = mujoco.MjModel.from_xml_string(
+        f"<mujoco><visual><global offwidth='{FRAME_W}' offheight='{FRAME_H}'/></visual><worldbody>"
+        f"<light pos='0 0 3'/><geom type='sphere' size='0.02' pos='{point[0]} {point[1]} {point[2]}' "
+        "rgba='1 0 0 1'/></worldbody></mujoco>")
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    corners = np.array([[-0.5, -0.5, 0.0], [0.5, 0.5, 1.6]])
+    camera = fit_camera(corners, np.full(2, 0.1), azimuth=-60.0)
+    cam2, fovy = close_up(point[None], camera, margin=0.1)
+    for cam, size, fov in ((camera, (FRAME_W, FRAME_H), 45.0), (cam2, (100, 100), fovy)):
+        model.vis.global_.fovy = fov
+        with mujoco.Renderer(model, size[1], size[0]) as renderer:
+            renderer.update_scene(data, camera=cam)
+            img = renderer.render().astype(float)
+        red = (img[..., 0] > 60) & (img[..., 1] < 40) & (img[..., 2] < 40)
+        rows, cols = np.nonzero(red)
+        assert len(rows) > 3
+        col, row = project(cam, point[None], size, fov)[0]
+        assert abs(cols.mean() + 0.5 - col) < 1.5 and abs(rows.mean() + 0.5 - row) < 1.5, \
+            (cols.mean(), rows.mean(), col, row)

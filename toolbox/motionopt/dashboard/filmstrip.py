@@ -16,15 +16,20 @@ import numpy as np
 from ..atomic import atomic_path
 from ..model.robot import RobotModel
 from ..reference import Reference
-from .offscreen import (FRAME_H, FRAME_W, RenderUnavailable, Stage, build_scene, choose_backend,
-                        fit_camera, last_line, shape_reach)
+from .offscreen import (ELEVATION, FRAME_H, FRAME_W, RenderUnavailable, Stage, build_scene,
+                        camera_axes, choose_backend, close_up, fit_camera, last_line, project,
+                        shape_reach)
 
-__all__ = ["FILE", "RenderUnavailable", "frame_box", "instants", "write_filmstrip"]
+__all__ = ["FILE", "RenderUnavailable", "frame_box", "instants", "view_azimuth", "write_filmstrip"]
 
 FILE = "filmstrip.png"
 FRAMES = 7                      # instants per row (the issue asks for 6-8)
 LABEL_H, HEAD_H = 32, 24        # the time under each frame, the case label above each row
 BONE_RGBA = (0.30, 0.36, 0.48, 1.0)
+TRACE_RGB = (0.85, 0.1, 0.35)   # the path of the frame that moves most, drawn over each frame
+SMALL_MOVE = 0.15               # a path under this fraction of the frame's height gets a close-up
+INSET = 104                     # pixels of the close-up's side
+SNAP = 15.0                     # [deg] a view this near a world axis looks along it
 
 
 def instants(reference: Reference, n: int = FRAMES) -> np.ndarray:
@@ -41,6 +46,55 @@ def instants(reference: Reference, n: int = FRAMES) -> np.ndarray:
         k = free[np.argmin(np.abs(fractions[free] - at))]
         fractions[k], fixed[k] = at, True
     return np.unique(fractions)
+
+
+def frame_paths(robot: RobotModel, ref: Reference) -> np.ndarray:
+    """(n_frames, N, 3) world position of every frame of the robot's model (joints, links, soles,
+    grippers) along `ref`."""
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData()
+    qs = ref.configuration(robot.q_index, robot.nq)
+    out = np.zeros((model.nframes - 1, len(qs), 3))
+    for k, q in enumerate(qs):
+        pin.framesForwardKinematics(model, data, q)
+        for f in range(1, model.nframes):
+            out[f - 1, k] = data.oMf[f].translation
+    return out
+
+
+def view_azimuth(paths) -> float:
+    """The camera's azimuth [deg] for bodies following `paths` ((n_bodies, N, 3) of one motion,
+    or a list of them, one per case): looking horizontally across the main horizontal direction
+    of movement of the bodies that move most (those moving at least 3/4 as far as the farthest,
+    about their mean positions in their own motion: two cases' different but still arms are no
+    movement; a swaying trunk of many frames does not outweigh a kicking foot), from their side
+    of the robot (a kicking leg in front of the support one), along a world axis when within
+    `SNAP` of one. Still bodies: looking along +y."""
+    paths = [paths] if isinstance(paths, np.ndarray) else list(paths)
+    moves, sides = [], []
+    for p in paths:
+        rel = p - p.mean(axis=1, keepdims=True)
+        reach = np.linalg.norm(rel, axis=-1).max(axis=1)
+        movers = reach >= 0.75 * reach.max()
+        moves.append(rel[movers][..., :2].reshape(-1, 2))
+        sides.append(p[movers][..., :2].mean(axis=(0, 1)) - p[..., :2].mean(axis=(0, 1)))
+    h = np.concatenate(moves)
+    w, v = np.linalg.eigh(h.T @ h)
+    if w[-1] < 1e-12:
+        return 90.0
+    main = v[:, -1]
+    normal = np.array([-main[1], main[0]])
+    side = float(np.mean(sides, axis=0) @ normal)
+    if abs(side) < 1e-3:  # no side stands out: the movement goes left to right on screen
+        main = main if main[np.argmax(np.abs(main))] > 0 else -main
+        normal = np.array([-main[1], main[0]])
+        side = 1.0
+    forward = -np.sign(side) * normal  # from the movers' side towards the robot
+    azimuth = float(np.degrees(np.arctan2(forward[1], forward[0])))
+    axis = 90.0 * round(azimuth / 90.0)  # within SNAP of a world axis: along it (a side view)
+    return axis if abs(azimuth - axis) <= SNAP else azimuth
 
 
 def _nearest(t: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -155,8 +209,11 @@ def frame_box(row: int, col: int) -> tuple[int, int, int, int]:
     return top, top + FRAME_H, left, left + FRAME_W
 
 
-def _compose(rows, heads, captions, path: Path) -> Path:
-    """The frames on a white canvas, a heading above each row, a caption under each frame."""
+def _compose(rows, heads, captions, path: Path, overlays=None) -> Path:
+    """The frames on a white canvas, a heading above each row, a caption under each frame; over
+    each frame of a row, the row's overlays (`_render`): lines, with a dot at the frame's sample
+    where the line has indices."""
+    from matplotlib.lines import Line2D
     from matplotlib.figure import Figure
 
     n = max(len(r) for r in rows)
@@ -180,6 +237,14 @@ def _compose(rows, heads, captions, path: Path) -> Path:
             fig.text(x, 1 - (bottom + 9) / height, time, ha="center", va="center", fontsize=9)
             fig.text(x, 1 - (bottom + 23) / height, names, ha="center", va="center", fontsize=7,
                      color="0.35")
+        for pixels, idx, style in (overlays[r] if overlays else []):
+            for c in range(len(rows[r])):
+                top, _, left, _ = frame_box(r, c)
+                u, v = (left + pixels[:, 0]) / width, 1 - (top + pixels[:, 1]) / height
+                fig.add_artist(Line2D(u, v, **style))
+                if idx is not None:
+                    k = idx[c]
+                    fig.add_artist(Line2D([u[k]], [v[k]], marker="o", ms=3.5, color=style["color"]))
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)
     return path
@@ -199,11 +264,16 @@ def write_filmstrip(cases, robot: RobotModel, path, *, frames: int = FRAMES) -> 
         raise RenderUnavailable(f"robot '{robot.name}' has no visual geometry in its URDF")
     fractions = instants(cases[0].reference, frames)
     shapes, pairs = _drawn_shapes(robot, visual, cases[0].reference)
-    rows_poses, heads, captions = [], [], []
-    for case in cases:
+    paths = [frame_paths(robot, c.reference) for c in cases]
+    azimuth = view_azimuth(paths)
+    rows_poses, heads, captions, traces = [], [], [], []
+    for case, path_ in zip(cases, paths):
         ref = case.reference
         times = ref.t[0] + fractions * ref.duration
-        poses = _poses(robot, visual, ref, _nearest(ref.t, times), pairs)
+        idx = _nearest(ref.t, times)
+        poses = _poses(robot, visual, ref, idx, pairs)
+        mover = int(np.argmax(np.linalg.norm(path_ - path_.mean(axis=1, keepdims=True), axis=-1).max(axis=1)))
+        traces.append((path_[mover], idx))
         ghost = None
         if case.simulated is not None:
             sim = case.simulated
@@ -214,8 +284,8 @@ def write_filmstrip(cases, robot: RobotModel, path, *, frames: int = FRAMES) -> 
         captions.append([(f"t = {t:.2f} s", _target_names(ref, f)) for t, f in zip(times, fractions)])
     obj_meta = next((c.reference.meta["object"] for c in cases if c.reference.meta.get("object")), None)
     object_size = None if obj_meta is None else (obj_meta.get("size") or [0.2, 0.2, 0.2])
-    rows = _render(robot, shapes, rows_poses, object_size)
-    return _compose(rows, heads, captions, Path(path))
+    rows, overlays = _render(robot, shapes, rows_poses, object_size, azimuth, traces)
+    return _compose(rows, heads, captions, Path(path), overlays)
 
 
 def _drawn_shapes(robot: RobotModel, visual, ref: Reference):
@@ -235,8 +305,12 @@ def _drawn_shapes(robot: RobotModel, visual, ref: Reference):
     return list(visual.shapes) + bones, [pairs[b] for b in keep]
 
 
-def _render(robot: RobotModel, shapes, rows_poses, object_size):
-    """Rendered frames (H, W, 3) uint8 per row; RenderUnavailable when OpenGL fails."""
+def _render(robot: RobotModel, shapes, rows_poses, object_size, azimuth: float, traces):
+    """(rendered frames (H, W, 3) uint8 per row, their overlays); RenderUnavailable when OpenGL
+    fails. `traces`: per row, the (N, 3) path of the frame that moves most and the frames' sample
+    indices. The overlays (`_compose` draws them): per row, lines (pixels (N, 2) in the frame,
+    the frames' indices into them or None, matplotlib style). When the path is small in the frame
+    (`SMALL_MOVE`), each frame holds a close-up of it (same angles), in its emptiest corner."""
     choose_backend()
     points = [p[0][..., :3].reshape(-1, 3) for p, _g in rows_poses]
     reach = [np.repeat([shape_reach(s) for s in shapes], p[0].shape[1]) for p, _g in rows_poses]
@@ -249,7 +323,12 @@ def _render(robot: RobotModel, shapes, rows_poses, object_size):
         import mujoco
 
         model = build_scene(robot, shapes, ghost=ghosts, object_size=object_size)
-        stage = Stage(model, fit_camera(np.concatenate(points), np.concatenate(reach)), robot.contacts)
+        camera = fit_camera(np.concatenate(points), np.concatenate(reach), azimuth)
+        extent = max(float(np.ptp(project(camera, path), axis=0).max()) for path, _i in traces)
+        inset = None
+        if extent < SMALL_MOVE * FRAME_H:
+            inset = (*close_up(np.concatenate([path for path, _i in traces]), camera), INSET)
+        stage = Stage(model, camera, robot.contacts, inset)
     except Exception as exc:  # noqa: BLE001 - a missing or broken GL stack: said in one line
         raise RenderUnavailable(f"offscreen rendering failed (MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}: "
                                 f"{last_line(str(exc))})") from None
@@ -262,5 +341,34 @@ def _render(robot: RobotModel, shapes, rows_poses, object_size):
                          for k in range(shapes.shape[1])])
     finally:
         stage.close()
-    return rows
+    trace_style = dict(lw=1.0, color=TRACE_RGB, alpha=0.8)
+    overlays = [[(project(camera, path), idx, trace_style)] for path, idx in traces]
+    if inset is None:
+        return rows, overlays
+    left, top = _emptiest_corner(project(camera, np.concatenate(points)))
+    for frames, lines, (path, idx) in zip(rows, overlays, traces):
+        for c, (frame, close) in enumerate(frames):
+            frame[top - 1:top + INSET + 1, left - 1:left + INSET + 1] = 90   # a grey border
+            frame[top:top + INSET, left:left + INSET] = close
+            frames[c] = frame
+        lines.append((project(inset[0], path, (INSET, INSET), inset[1]) + (left, top), idx, trace_style))
+        half = inset[0].distance * np.tan(np.radians(inset[1]) / 2)
+        _forward, right, up = camera_axes(azimuth, ELEVATION)
+        corners = [inset[0].lookat + half * (a * right + b * up) for a, b in
+                   ((-1, -1), (1, -1), (1, 1), (-1, 1), (-1, -1))]
+        lines.append((project(camera, np.array(corners)), None, dict(lw=0.8, color="0.35")))
+    return rows, overlays
 
+
+def _emptiest_corner(pixels: np.ndarray) -> tuple[int, int]:
+    """(left, top) pixel of the inset in the frame corner holding the fewest of `pixels`
+    (the robot's shapes), top right first on a tie."""
+    m = 6
+    corners = [(FRAME_W - INSET - m, m), (m, m), (FRAME_W - INSET - m, FRAME_H - INSET - m),
+               (m, FRAME_H - INSET - m)]
+
+    def inside(corner):
+        left, top = corner
+        return int(np.sum((pixels[:, 0] > left - m) & (pixels[:, 0] < left + INSET + m)
+                          & (pixels[:, 1] > top - m) & (pixels[:, 1] < top + INSET + m)))
+    return min(corners, key=inside)

@@ -24,7 +24,8 @@ GHOST_RGBA = (0.2, 0.5, 1.0, 0.25)
 ROBOT_RGBA = (0.78, 0.80, 0.84, 1.0)  # for shapes the URDF leaves at Pinocchio's default grey
 SOLE_RGBA = (0.95, 0.55, 0.1, 1.0)
 OBJECT_RGBA = (0.55, 0.35, 0.2, 1.0)
-AZIMUTH, ELEVATION = -105.0, -15.0  # fixed camera: from the left, a little in front and above
+AZIMUTH = 90.0                  # the camera's default heading: along +y (filmstrip.view_azimuth chooses)
+ELEVATION = -12.0               # looking a little down: the soles on the ground stay visible
 FOVY = 45.0
 _PROBE = ("import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\".1\"/>"
           "</worldbody></mujoco>'); r = mujoco.Renderer(m, 8, 8); d = mujoco.MjData(m); "
@@ -143,19 +144,38 @@ def shape_reach(shape) -> float:
     return shape.radius + 0.5 * shape.length
 
 
-def fit_camera(points: np.ndarray, reach: np.ndarray):
-    """A free camera at the fixed angle, aimed at the middle of `points` (every frame's shapes and
-    soles, each reaching `reach` around it), far enough for all of them to fit in a frame."""
+def camera_axes(azimuth: float, elevation: float):
+    """(forward, right, up) unit vectors of a MuJoCo free camera at these angles [deg]."""
+    az, el = np.radians(azimuth), np.radians(elevation)
+    forward = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    return forward, right, np.cross(right, forward)
+
+
+def project(camera, points: np.ndarray, size=(FRAME_W, FRAME_H), fovy: float = FOVY) -> np.ndarray:
+    """(n, 2) pixel (column, row) of world `points` in a frame of `size` (width, height) pixels
+    seen by the free `camera` with the vertical field `fovy` [deg]."""
+    forward, right, up = camera_axes(camera.azimuth, camera.elevation)
+    rel = np.asarray(points, float) - (np.asarray(camera.lookat) - camera.distance * forward)
+    depth = np.maximum(rel @ forward, 1e-6)
+    tan_v = np.tan(np.radians(fovy) / 2)
+    tan_h = tan_v * size[0] / size[1]
+    col = 0.5 * size[0] * (1 + (rel @ right) / depth / tan_h)
+    row = 0.5 * size[1] * (1 - (rel @ up) / depth / tan_v)
+    return np.stack([col, row], axis=-1)
+
+
+def fit_camera(points: np.ndarray, reach: np.ndarray, azimuth: float = AZIMUTH,
+               elevation: float = ELEVATION):
+    """A free camera at the fixed angles [deg], aimed at the middle of `points` (every frame's
+    shapes and soles, each reaching `reach` around it), far enough for all of them to fit."""
     import mujoco
 
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre = 0.5 * (lo + hi)
     centre[2] = 0.5 * (min(lo[2], 0.0) + hi[2])
-    az, el = np.radians(AZIMUTH), np.radians(ELEVATION)
-    forward = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
-    right = np.cross(forward, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
+    forward, right, up = camera_axes(azimuth, elevation)
     rel = points - centre
     pad = reach + 0.02 * float(np.max(hi - lo))
     near = -(rel @ forward)  # how much nearer the camera than the centre
@@ -164,21 +184,44 @@ def fit_camera(points: np.ndarray, reach: np.ndarray):
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = centre
-    cam.azimuth, cam.elevation = AZIMUTH, ELEVATION
+    cam.azimuth, cam.elevation = azimuth, elevation
     cam.distance = float(np.max(near + np.maximum((np.abs(rel @ up) + pad) / tan_v,
                                                   (np.abs(rel @ right) + pad) / tan_h)))
     return cam
 
 
+def close_up(points: np.ndarray, camera, margin: float = 0.1):
+    """(camera, fovy [deg]): a square close-up of `points` (a small movement's path) from where
+    `camera` stands (outside every body it sees), a narrower field seeing `margin` [m] around
+    them, a little above their middle (the body that follows them, a foot over its sole, a hand
+    under its arm, is mostly above)."""
+    import mujoco
+
+    forward, _right, _up = camera_axes(camera.azimuth, camera.elevation)
+    eye = np.asarray(camera.lookat) - camera.distance * forward
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    half = 0.5 * float(np.max(hi - lo)) + margin
+    lookat = 0.5 * (lo + hi) + [0.0, 0.0, 0.4 * margin]
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = lookat
+    cam.azimuth, cam.elevation = camera.azimuth, camera.elevation
+    cam.distance = float((lookat - eye) @ forward)
+    return cam, float(2 * np.degrees(np.arctan(half / cam.distance)))
+
+
 class Stage:
     """The compiled scene, its renderer and camera; `draw` poses every body and renders a frame."""
 
-    def __init__(self, model, camera, contacts):
+    def __init__(self, model, camera, contacts, inset=None):
+        """`inset`: (camera, fovy, pixels) of a square close-up also rendered by `draw`, or None."""
         import mujoco
 
         self.model, self.camera, self.contacts = model, camera, tuple(contacts)
         self.data = mujoco.MjData(model)
         self.renderer = mujoco.Renderer(model, FRAME_H, FRAME_W)
+        self.inset = inset
+        self.inset_renderer = None if inset is None else mujoco.Renderer(model, inset[2], inset[2])
         self.option = mujoco.MjvOption()
 
     def _mocap(self, name: str) -> int:
@@ -191,7 +234,8 @@ class Stage:
             return
         self.data.mocap_pos[k], self.data.mocap_quat[k] = pose[:3], pose[3:]
 
-    def draw(self, shapes, soles, obj, ghost=None) -> np.ndarray:
+    def draw(self, shapes, soles, obj, ghost=None):
+        """The frame (H, W, 3) uint8, or (frame, close-up) with an inset."""
         import mujoco
 
         for i in range(shapes.shape[0]):
@@ -205,7 +249,18 @@ class Stage:
         self.option.geomgroup[GHOST_GROUP] = int(ghost is not None)
         mujoco.mj_kinematics(self.model, self.data)
         self.renderer.update_scene(self.data, camera=self.camera, scene_option=self.option)
-        return self.renderer.render().copy()
+        frame = self.renderer.render().copy()
+        if self.inset_renderer is None:
+            return frame
+        fovy = self.model.vis.global_.fovy
+        self.model.vis.global_.fovy = self.inset[1]
+        try:
+            self.inset_renderer.update_scene(self.data, camera=self.inset[0], scene_option=self.option)
+        finally:
+            self.model.vis.global_.fovy = fovy
+        return frame, self.inset_renderer.render().copy()
 
     def close(self) -> None:
         self.renderer.close()
+        if self.inset_renderer is not None:
+            self.inset_renderer.close()
