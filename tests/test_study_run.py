@@ -433,3 +433,21 @@ def test_nothing_is_written_into_the_source_tree(tmp_path):
     assert (tmp_path / "runs" / "extended_kick").is_dir()
     assert snapshot() == before
     assert (REPO / "runs").exists() == had_runs
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3])
+def test_point_processes_run_one_blas_thread_whatever_the_worker_count(monkeypatch, workers):
+    """The BLAS / OpenMP thread count is 1 for every number of points (another count sums in
+    another order: a two-point study sent a kick point on another path); only the per-point
+    evaluations, whose results do not depend on it, share the cores."""
+    from motionopt.study import executor
+
+    for var in (*executor.THREAD_VARS, "MOTIONOPT_THREADS"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.setattr(executor, "default_workers", lambda: 4)
+    env = executor.point_env(workers)
+    assert {env[v] for v in executor.THREAD_VARS} == {"1"}
+    assert env["MOTIONOPT_THREADS"] == str(4 // workers)
+    assert executor.blas_env() == {v: "1" for v in executor.THREAD_VARS}
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "3")  # a user's own setting is kept
+    assert "OPENBLAS_NUM_THREADS" not in executor.point_env(workers)

@@ -53,13 +53,25 @@ class Pool:
 
 
 def point_env(workers: int) -> dict:
-    """Thread limits for N point processes sharing this machine's cores (unless already set).
+    """Thread settings of N point processes sharing this machine's cores (each unless already set).
 
-    N solvers each starting one BLAS/OpenMP thread per core would oversubscribe the machine; Dask
-    workers set the same variables to 1 for their own tasks.
+    BLAS and OpenMP run one thread in every point process, whatever the number of points: a BLAS
+    with another thread count sums in another order (MUMPS's dense kernels inside IPOPT among
+    them), and that round-off alone sent the same kick point on another path in a two-point
+    study (544 iterations against 399 alone). The per-point evaluations, whose results do not
+    depend on their thread count, get cores / N threads (`MOTIONOPT_THREADS`).
     """
     per = str(max(1, default_workers() // max(1, workers)))
-    return {var: per for var in THREAD_VARS if var not in os.environ}
+    env = {var: "1" for var in THREAD_VARS if var not in os.environ}
+    if "MOTIONOPT_THREADS" not in os.environ:
+        env["MOTIONOPT_THREADS"] = per
+    return env
+
+
+def blas_env() -> dict:
+    """The one-thread BLAS of `point_env` for point processes on Dask workers (which set the same
+    variables for their own tasks, but a cluster's workers may run with others)."""
+    return {var: "1" for var in THREAD_VARS if var not in os.environ}
 
 
 def child_env(extra: dict | None, unset=()) -> dict:
@@ -112,7 +124,7 @@ def open_pool(workers: int | None = None, scheduler: str | None = None, dask_loc
             raise UserError(f"cannot connect to the Dask scheduler at {scheduler}: {exc}") from None
         try:
             capacity = max(1, sum(client.nthreads().values()))
-            yield Pool(client.get_executor(pure=False), capacity, f"Dask scheduler {scheduler}", {})
+            yield Pool(client.get_executor(pure=False), capacity, f"Dask scheduler {scheduler}", blas_env())
         finally:
             client.close()
         return
@@ -125,7 +137,7 @@ def open_pool(workers: int | None = None, scheduler: str | None = None, dask_loc
         client = Client(cluster)
         try:
             yield Pool(client.get_executor(pure=False), dask_local,
-                       f"Dask LocalCluster of {dask_local} worker{'s' if dask_local != 1 else ''}", {})
+                       f"Dask LocalCluster of {dask_local} worker{'s' if dask_local != 1 else ''}", blas_env())
         finally:
             client.close()
             cluster.close()
