@@ -36,9 +36,10 @@ BROWSER_DIR = Path(__file__).parent / "browser"
 SCRIPT = BROWSER_DIR / "screenshot.mjs"
 WIDTH, HEIGHT = 1000, 625  # SwiftShader's cost grows with the pixels: 1600 x 1000 takes 1.7x the CPU
 # The viewer (wasm + SwiftShader, ~24 CPU-seconds of chromium at this size) showed the whole first
-# view after 39-76 s on the 2-core machine at load 9-16 (docs/dashboards.md); the page is polled,
-# so a quieter machine does not wait for the limit.
-TIMEOUT_S = 150
+# view after 39-76 s on the 2-core machine at load 9-16 (docs/dashboards.md), and had not yet after
+# 160 s at load 5-6 beside two Talos solves (issue 22's loaded run: the data still arriving, the
+# panels empty); the page is polled, so a quieter machine does not wait for the limit.
+TIMEOUT_S = 600
 
 # Where the first view puts things (fractions of the page), from the blueprint: the 3D views and
 # the study text share the left 2/5 (rows 3:2), the overview grid of 2 x 3 panels the right 3/5.
