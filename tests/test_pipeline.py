@@ -211,3 +211,24 @@ def test_post_stage_runs_again_alone(mini_kick_run, tmp_path, monkeypatch):
     bad = _run(["post", str(tmp_path)], cwd=tmp_path)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
     assert "not a finished point" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_report_of_the_solved_mini_kick_writes_a_filmstrip_that_moves(mini_kick_run, tmp_path):
+    """`motionopt report` on the real mini kick's point (solved, posted, simulated above): its
+    filmstrip has no blank frame and the robot changes between consecutive frames."""
+    from test_filmstrip import _frames, _gl_problem, _moves, _ref, _report
+
+    problem = _gl_problem()
+    if problem:
+        pytest.skip(f"no filmstrip on this machine: {problem}")
+    proc, out = mini_kick_run
+    assert proc.returncode == 0, proc.stderr
+    (point,) = [p for p in out.iterdir() if p.is_dir() and not p.name.startswith(".")]
+    run = _report([point], tmp_path / "rep")
+    assert run.returncode == 0, run.stderr
+    from motionopt.dashboard.filmstrip import FRAMES, instants
+
+    cols = len(instants(_ref(point), FRAMES))
+    (frames,) = _frames(tmp_path / "rep" / "filmstrip.png", 1, cols)
+    assert all(f.std() > 0.02 for f in frames)
+    assert max(_moves(frames)) > 0.002
