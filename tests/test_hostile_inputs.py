@@ -9,10 +9,10 @@ TIME_BUDGET timeout and an address-space cap, and their peak memory is read from
 from __future__ import annotations
 
 import os
-import resource
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -106,35 +106,51 @@ def test_in_process(case, tmp_path, monkeypatch, capfd):
     _check(case, tmp_path, code, err, seconds)
 
 
-def _limits():
-    resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_CAP, ADDRESS_CAP))
-    os.setsid()
+# A small launcher between the test and the case: it forks the case (which execs `python -m
+# motionopt` under the address-space cap) and writes the case's own peak memory (wait4) to a file.
+# Forked straight from pytest, a child's ru_maxrss starts at pytest's resident size (Linux copies
+# the high-water mark on fork and keeps it across exec): every isolated case read 552 MB on a
+# clean-clone CI run whose pytest process had grown to that, whatever the case did.
+LAUNCHER = """
+import os, resource, sys
+cap, out, argv = int(sys.argv[1]), sys.argv[2], sys.argv[3:]
+pid = os.fork()
+if pid == 0:
+    resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+    os.execv(sys.executable, [sys.executable, "-m", "motionopt", *argv])
+_, status, usage = os.wait4(pid, 0)
+with open(out, "w") as fh:
+    fh.write(str(usage.ru_maxrss * 1024))
+sys.exit(os.waitstatus_to_exitcode(status))
+"""
 
 
 def run_limited(argv, cwd, env, timeout=TIME_BUDGET) -> tuple[int | None, str, float, int]:
     """(exit code or None on timeout, stderr, seconds, peak resident bytes) of `python -m
-    motionopt argv` under the address-space cap; the child's own peak from wait4."""
-    proc = subprocess.Popen([sys.executable, "-m", "motionopt", *argv], cwd=cwd, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, preexec_fn=_limits)
+    motionopt argv` under the address-space cap; the case's own peak (`LAUNCHER`)."""
+    fd, name = tempfile.mkstemp(suffix=".peak")  # outside the case's folder
+    os.close(fd)
+    peak_file = Path(name)
+    proc = subprocess.Popen([sys.executable, "-c", LAUNCHER, str(ADDRESS_CAP), str(peak_file), *argv],
+                            cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
     chunks: list[bytes] = []
     reader = threading.Thread(target=lambda: chunks.append(proc.stderr.read()), daemon=True)
     reader.start()
     t0 = time.monotonic()
-    while True:
-        pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
-        if pid:
-            break
-        if time.monotonic() - t0 > timeout:
-            os.killpg(proc.pid, signal.SIGKILL)
-            pid, status, usage = os.wait4(proc.pid, 0)
-            proc.returncode = os.waitstatus_to_exitcode(status)
-            reader.join(5)
-            return None, b"".join(chunks).decode("utf-8", "replace"), timeout, usage.ru_maxrss * 1024
-        time.sleep(0.02)
+    try:
+        code = proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        reader.join(5)
+        peak_file.unlink()
+        return None, b"".join(chunks).decode("utf-8", "replace"), timeout, 0
     seconds = time.monotonic() - t0
-    proc.returncode = os.waitstatus_to_exitcode(status)
     reader.join(5)
-    return proc.returncode, b"".join(chunks).decode("utf-8", "replace"), seconds, usage.ru_maxrss * 1024
+    text = peak_file.read_text()
+    peak_file.unlink()
+    return code, b"".join(chunks).decode("utf-8", "replace"), seconds, int(text) if text else 0
 
 
 @pytest.mark.parametrize("case", ISOLATED, ids=[c.id for c in ISOLATED])
