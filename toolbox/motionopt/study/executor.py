@@ -62,7 +62,7 @@ def point_env(workers: int) -> dict:
     depend on their thread count, get cores / N threads (`MOTIONOPT_THREADS`).
     """
     per = str(max(1, default_workers() // max(1, workers)))
-    env = {var: "1" for var in THREAD_VARS if var not in os.environ}
+    env = blas_env()
     if "MOTIONOPT_THREADS" not in os.environ:
         env["MOTIONOPT_THREADS"] = per
     return env
