@@ -204,12 +204,14 @@ def polygon_margin(polygon: np.ndarray, point: np.ndarray) -> float:
     return -float(np.min(np.linalg.norm(point[None, :] - nearest, axis=1)))
 
 
+# Sole.CORNERS (front_left, front_right, back_left, back_right) as a polygon: back_right first,
+# counter-clockwise seen from +z
+_COUNTER_CLOCKWISE = [3, 1, 0, 2]
+
+
 def sole_corners_local(contact) -> np.ndarray:
     """(4, 3) corners of a contact's sole rectangle in its frame, counter-clockwise seen from +z."""
-    s = contact.sole
-    z = -s.z_surf
-    return np.array([[-s.x_neg, -s.y_neg, z], [s.x_pos, -s.y_neg, z],
-                     [s.x_pos, s.y_pos, z], [-s.x_neg, s.y_pos, z]])
+    return contact.sole.corners()[_COUNTER_CLOCKWISE]
 
 
 def check_compatible(ref: Reference, robot: RobotModel, source: str | None = None) -> None:

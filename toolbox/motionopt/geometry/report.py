@@ -58,7 +58,6 @@ def ground_clearance_report(robot, Q: np.ndarray, t: np.ndarray, swinging: dict)
         return None
     data = robot.model.createData()
     worst = (np.inf, None, None, None)
-    labels = ("front_left", "front_right", "back_left", "back_right")
     for q, tk in zip(Q, t):
         pin.framesForwardKinematics(robot.model, data, q)
         for cname, span in swinging.items():
@@ -69,7 +68,7 @@ def ground_clearance_report(robot, Q: np.ndarray, t: np.ndarray, swinging: dict)
             z = (sole_corners(contact.sole) @ M.rotation.T + M.translation)[:, 2]
             k = int(np.argmin(z))
             if z[k] < worst[0]:
-                worst = (float(z[k]), cname, labels[k], float(tk))
+                worst = (float(z[k]), cname, contact.sole.CORNERS[k], float(tk))
     if worst[1] is None:
         return None
     return {"min_ground_clearance": worst[0], "contact": worst[1], "corner": worst[2], "time": worst[3]}

@@ -26,6 +26,15 @@ class Sole:
     y_pos: float
     z_surf: float = 0.0
 
+    CORNERS = ("front_left", "front_right", "back_left", "back_right")  # +x front, +y left
+
+    def corners(self) -> np.ndarray:
+        """(4, 3) corners in the contact frame, in `CORNERS` order, on the sole surface (z_surf
+        below the frame origin): the one place they are built, so that the optimizer's rows, the
+        reports, the simulation's metrics and the dashboard agree on where the sole is."""
+        return np.array([[x, y, -self.z_surf] for x in (self.x_pos, -self.x_neg)
+                         for y in (self.y_pos, -self.y_neg)])
+
 
 @dataclass(frozen=True)
 class Contact:

@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import FieldError
+from ..model.robot import Sole
 
 INF = np.inf
 
@@ -432,9 +433,9 @@ def _self_collision(spec, ctx, path, terms):
                            "the first iterate (pairs join when the dense check finds them close)")
 
 
-def sole_corners(sole) -> np.ndarray:
-    """(4, 3) corners of a sole rectangle in its contact frame (on the sole surface)."""
-    return np.array([[x, y, sole.z_surf] for x in (sole.x_pos, -sole.x_neg) for y in (sole.y_pos, -sole.y_neg)])
+def sole_corners(sole: Sole) -> np.ndarray:
+    """(4, 3) corners of a sole rectangle in its contact frame (`Sole.corners`, `Sole.CORNERS` order)."""
+    return sole.corners()
 
 
 def placement_instants(config: dict, frame: str, on_ground_start: bool, on_ground_end: bool) -> list:
@@ -508,7 +509,7 @@ def _ground_clearance(spec, ctx, path, terms):
 
         terms.blocks.append(Block(f"{_name(spec)}:{cname}", "ground_clearance", rows, np.zeros(4),
                                   np.full(4, INF), np.full(4, max(margin, 0.01)),
-                                  labels=("front_left", "front_right", "back_left", "back_right"),
+                                  labels=Sole.CORNERS,
                                   n_params=1,
                                   params=lambda s, placed=placed: np.array(
                                       [clearance_ramp(s, placed, margin, ramp)])))

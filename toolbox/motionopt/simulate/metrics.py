@@ -252,8 +252,7 @@ def sole_clearance(reference, robot, contact) -> np.ndarray:
     import pinocchio as pin
 
     model, data = robot.model, robot.new_data()
-    s = contact.sole
-    corners = np.array([[x, y, -s.z_surf] for x in (-s.x_neg, s.x_pos) for y in (-s.y_neg, s.y_pos)])
+    corners = contact.sole.corners()
     out = np.zeros(len(reference.t))
     fid = robot.frame_id(contact.frame)
     for k in range(len(reference.t)):
