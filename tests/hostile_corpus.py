@@ -451,8 +451,22 @@ CASES: list[Case] = [
          V + "study.yaml:9: simulate.hold: 1e+12 plant steps over 1e+09 s"),
     Case("simulate record_rate 1e12", study("simulate: {enabled: true, record_rate: 1.0e+12}\n"), VALIDATE, 2,
          V + "study.yaml:9: simulate.record_rate: 1e+12 Hz over 2.3 s is 2.3e+12 recorded samples"),
-    Case("simulate control_rate 1e9 but disabled", study("simulate: {enabled: false, control_rate: 1.0e+9}\n"),
+    Case("simulate control_rate 1e9 but disabled", study("simulate: {enabled: false, plant_step: 1.0e-9, "
+                                                         "control_rate: 1.0e+9}\n"), VALIDATE, 0, ""),
+    Case("simulate control period a tenth of a plant step", study("simulate: {plant_step: 0.01, control_rate: 1000}\n"),
+         VALIDATE, 2, V + "study.yaml:9: simulate.control_rate: the control period 1 / simulate.control_rate = "
+         "0.001 s is not a whole number of plant steps (simulate.plant_step = 0.01 s)"),
+    Case("simulate plant_step not dividing the control period", study("simulate: {enabled: true, plant_step: "
+                                                                      "0.0003}\n"), VALIDATE, 2,
+         V + "study.yaml:9: simulate.plant_step: the control period 1 / simulate.control_rate = 0.001 s is not a "
+         "whole number of plant steps (simulate.plant_step = 0.0003 s)"),
+    Case("simulate control period two plant steps", study("simulate: {enabled: true, plant_step: 0.0005}\n"),
          VALIDATE, 0, ""),
+    Case("simulate delay variant not a whole number of plant steps",
+         study("simulate: {enabled: true, plant_step: 0.0004, control_rate: 1250, robustness: [ground_soft, "
+               "delay_1ms]}\n"), VALIDATE, 2,
+         V + "study.yaml:9: simulate.robustness[1]: variant 'delay_1ms' delays commands by 0.001 s, not a whole "
+         "number of plant steps (simulate.plant_step = 0.0004 s)"),
     Case("simulate a list", study("simulate: [enabled]\n"), VALIDATE, 2,
          V + "study.yaml:9: simulate: got ['enabled'] (expected a mapping)"),
     Case("simulate --plant-step 0", {"sim/reference.npz": Special("mini_reference")},

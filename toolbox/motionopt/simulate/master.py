@@ -21,6 +21,7 @@ command and the plant's sample.
 
 from __future__ import annotations
 
+import math
 import sys
 import time as _time
 from collections import deque
@@ -52,12 +53,23 @@ class Trace:
         return np.array([getattr(s, name) for s in self.setpoints])
 
 
-def _whole(ratio: float, what: str) -> int:
+def whole_steps(period: float, step: float) -> int | None:
+    """period / step if it is a whole number >= 1 (to rounding), else None: the loop holds each
+    command, and delays it, over whole plant steps. The study schema refuses what this refuses,
+    so this module stays light (no MuJoCo)."""
+    ratio = period / step
+    if not math.isfinite(ratio):
+        return None
+    n = int(round(ratio))
+    return n if n >= 1 and abs(ratio - n) <= 1e-9 * max(1.0, ratio) else None
+
+
+def _whole(period: float, step: float, what: str) -> int:
     from ..errors import UserError
 
-    n = int(round(ratio))
-    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
-        raise UserError(f"{what} must be a whole number of plant steps (got {ratio:.6g})", field=what)
+    n = whole_steps(period, step)
+    if n is None:
+        raise UserError(f"{what} must be a whole number of plant steps (got {period / step:.6g})", field=what)
     return n
 
 
@@ -73,8 +85,8 @@ def cosimulate(source, controller, plant, *, initial: dict, duration: float, con
     with that reason (a fall). progress: a text stream for one line every ~2 s of wall time.
     """
     dt = plant.dt
-    n_sub = _whole(control_period / dt, "control_period")
-    n_delay = _whole(delay / dt, "delay") if delay > 0 else 0
+    n_sub = _whole(control_period, dt, "control_period")
+    n_delay = _whole(delay, dt, "delay") if delay > 0 else 0
     n_settle = int(round(settle / control_period)) if settle > 0 else 0
     n_control = int(np.floor(duration / control_period + 1e-9)) + 1
     t0 = float(initial.get("t0", 0.0))
