@@ -451,6 +451,16 @@ CASES: list[Case] = [
          V + "study.yaml:9: simulate.hold: 1e+12 plant steps over 1e+09 s"),
     Case("simulate record_rate 1e12", study("simulate: {enabled: true, record_rate: 1.0e+12}\n"), VALIDATE, 2,
          V + "study.yaml:9: simulate.record_rate: 1e+12 Hz over 2.3 s is 2.3e+12 recorded samples"),
+    Case("simulate control_rate 1e-6", study("simulate: {enabled: true, control_rate: 1.0e-6}\n"), VALIDATE, 2,
+         V + "study.yaml:9: simulate.control_rate: the control period 1 / simulate.control_rate = 1e+06 s is longer "
+         "than the 2.3 s simulated (settle + motion + hold)", isolated=True),
+    Case("simulate control period longer than the shortest free-time motion",
+         {"study.yaml": edit("duration: 0.8", "duration: 1.0\n  free_time: true\n  duration_bounds: [0.5, 3.0]")
+          + "simulate: {enabled: true, settle: 0.0, hold: 0.0, control_rate: 1.0}\n"}, VALIDATE, 2,
+         V + "study.yaml:11: simulate.control_rate: the control period 1 / simulate.control_rate = 1 s is longer "
+         "than the 0.5 s simulated (settle + shortest motion + hold)"),
+    Case("simulate control period within the span", study("simulate: {enabled: true, control_rate: 0.5}\n"),
+         VALIDATE, 0, ""),
     Case("simulate control_rate 1e9 but disabled", study("simulate: {enabled: false, plant_step: 1.0e-9, "
                                                          "control_rate: 1.0e+9}\n"), VALIDATE, 0, ""),
     Case("simulate control period a tenth of a plant step", study("simulate: {plant_step: 0.01, control_rate: 1000}\n"),
@@ -471,12 +481,24 @@ CASES: list[Case] = [
          V + "study.yaml:9: simulate: got ['enabled'] (expected a mapping)"),
     Case("simulate --plant-step 0", {"sim/reference.npz": Special("mini_reference")},
          ("simulate", "sim", "--plant-step", "0"), 2,
-         "motionopt simulate: error: simulate.plant_step: got 0.0 (expected a finite number > 0)"),
+         "motionopt simulate: error: --plant-step: got 0.0 (expected a finite number > 0)"),
     Case("simulate --plant-step 1e-12", {"sim/reference.npz": Special("mini_reference")},
          ("simulate", "sim", "--plant-step", "1e-12"), 2,
-         "motionopt simulate: error: simulate.plant_step: 3.5e+12 plant steps over 3.5 s"),
+         "motionopt simulate: error: --plant-step: 3.5e+12 plant steps over 3.5 s"),
+    Case("simulate --control-rate 1e-6", {"sim/reference.npz": Special("mini_reference")},
+         ("simulate", "sim", "--control-rate", "1e-6"), 2,
+         "motionopt simulate: error: --control-rate: the control period 1 / --control-rate = 1e+06 s is longer "
+         "than the 3.5 s simulated (settle + motion + hold)", isolated=True),
+    Case("simulate --plant-step not dividing the control period", {"sim/reference.npz": Special("mini_reference")},
+         ("simulate", "sim", "--plant-step", "0.003"), 2,
+         "motionopt simulate: error: --plant-step: the control period 1 / --control-rate = 0.001 s is not a whole "
+         "number of plant steps (--plant-step = 0.003 s)"),
+    Case("simulate --robustness delay not whole plant steps", {"sim/reference.npz": Special("mini_reference")},
+         ("simulate", "sim", "--plant-step", "0.0004", "--control-rate", "1250", "--robustness", "delay_1ms"), 2,
+         "motionopt simulate: error: --robustness: variant 'delay_1ms' delays commands by 0.001 s, not a whole "
+         "number of plant steps (--plant-step = 0.0004 s)"),
     Case("simulate --hold nan", {"sim/reference.npz": Special("mini_reference")},
-         ("simulate", "sim", "--hold", "nan"), 2, "motionopt simulate: error: simulate.hold: got nan"),
+         ("simulate", "sim", "--hold", "nan"), 2, "motionopt simulate: error: --hold: got nan"),
 
     # ---- extends ----------------------------------------------------------------------------
     Case("extends /dev/zero", study("extends: /dev/zero\n"), VALIDATE, 2,

@@ -370,6 +370,37 @@ def test_cli_one_line_errors(tmp_path):
     assert proc.returncode == 2 and "neither a run folder" in proc.stderr
 
 
+def _simulate_cli(result, *options):
+    return subprocess.run([sys.executable, "-m", "motionopt", "simulate", str(result), *options],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_cli_overrides_are_checked_before_the_plant(tmp_path, good):
+    """--plant-step and --control-rate get the study's clock rules (whole plant steps per control
+    period, a period within the simulated span) before anything is built, naming the option; a
+    setting from the run's config.yaml keeps its study name."""
+    good.save(tmp_path / "ref.npz")
+    for options, first in (
+            (("--plant-step", "0.003"), "--plant-step: the control period 1 / --control-rate = 0.001 s is not a "
+                                        "whole number of plant steps (--plant-step = 0.003 s)"),
+            (("--control-rate", "1e-6"), "--control-rate: the control period 1 / --control-rate = 1e+06 s is "
+                                         "longer than the")):
+        proc = _simulate_cli(tmp_path / "ref.npz", *options, "--out", str(tmp_path / "out"))
+        assert proc.returncode == 2, proc.stderr
+        assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+        assert proc.stderr.startswith(f"motionopt simulate: error: {first}"), proc.stderr
+    assert not (tmp_path / "out").exists()
+    run = tmp_path / "run"
+    run.mkdir()
+    good.save(run / "reference.npz")
+    (run / "config.yaml").write_text("robot: mini_biped\nsimulate: {enabled: true, plant_step: 0.001, "
+                                     "control_rate: 500.0, settle: 0.5, hold: 1.0}\n")
+    proc = _simulate_cli(run, "--plant-step", "0.003")
+    assert proc.returncode == 2 and proc.stderr.startswith(
+        "motionopt simulate: error: --plant-step: the control period 1 / simulate.control_rate = 0.002 s"), proc.stderr
+    assert not (run / "simulate.json").exists()
+
+
 def test_study_section_checks_variant_names(tmp_path):
     from motionopt.study.loader import load_study
 

@@ -41,6 +41,26 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+# the options that override a study setting, checked by the stage's own rules (simulate.run.check_settings)
+OPTIONS = {"plant_step": "--plant-step", "control_rate": "--control-rate", "hold": "--hold",
+           "robustness": "--robustness"}
+
+
+def given_options(args: argparse.Namespace) -> set:
+    """The settings of OPTIONS the command line sets (--robustness only when no --all-variants or
+    --no-robustness replaces it)."""
+    given = {key for key in ("plant_step", "control_rate", "hold") if getattr(args, key) is not None}
+    if args.robustness and not (args.all_variants or args.no_robustness):
+        given.add("robustness")
+    return given
+
+
+def option_names(given: set, section: dict | None) -> dict:
+    """How errors name each setting: its option when given on the command line or when no study
+    section sets it (the option is how to change it), else the study's field."""
+    return {key: option for key, option in OPTIONS.items() if key in given or key not in (section or {})}
+
+
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -59,11 +79,13 @@ def run(args: argparse.Namespace) -> int:
         robustness = []
     elif args.robustness:
         robustness = list(dict.fromkeys(args.robustness))
+    given = given_options(args)
     settings = settings_from(section, source=args.source, ground=args.ground, friction=args.friction,
                              collision=args.collision, hold=args.hold, plant_step=args.plant_step,
                              control_rate=args.control_rate, robustness=robustness,
                              stabilizer=None if args.stabilizer is None else args.stabilizer == "on")
-    report = simulate_result(result, settings, out_dir=args.out, fmu=args.fmu)
+    report = simulate_result(result, settings, out_dir=args.out, fmu=args.fmu,
+                             names=option_names(given, section), given=given)
     out = Path(args.out) if args.out else (result if result.is_dir() else result.parent)
     nominal = report["nominal"]
     print(f"{report['verdict']}: {'passed' if report['passed'] else 'failed'}"

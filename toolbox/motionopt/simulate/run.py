@@ -47,27 +47,50 @@ class Inputs:
     label: str
 
 
-def check_steps(settings: dict, duration: float) -> None:
-    """Steps and samples within `motionopt.limits` before the plant is built (a --plant-step of
-    1e-12 s would never end); the study's own values are checked when it loads (study/sizes.py)."""
+def check_settings(settings: dict, names: dict | None = None, given=()) -> None:
+    """The settings' numbers, variant names and clock (simulate.master.clock_problems) before
+    anything is read or built: the study's own values were checked when it loaded, command-line
+    overrides were not. `names`: how errors name each setting (the CLI's options; default the
+    study's fields); `given`: the settings set on the command line, named first when two clash."""
     import math
 
-    from ..limits import LIMITS
+    from .master import STUDY_NAMES, clock_problems
+    from .variants import VARIANTS
 
+    names = {**STUDY_NAMES, **(names or {})}
     for key in ("plant_step", "control_rate", "settle", "hold"):
         value = settings.get(key)
+        positive = key in ("plant_step", "control_rate")
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                or value < 0 or (value == 0 and key in ("plant_step", "control_rate")):
-            raise UserError(f"got {value!r} (expected a finite number {'> 0' if key in ('plant_step', 'control_rate') else '>= 0'})",
-                            field=f"simulate.{key}")
+                or value < 0 or (value == 0 and positive):
+            raise UserError(f"got {value!r} (expected a finite number {'> 0' if positive else '>= 0'})",
+                            field=names[key])
+    for name in settings["robustness"]:
+        if name not in VARIANTS:
+            from ..errors import did_you_mean
+
+            raise UserError(f"unknown robustness variant '{name}'{did_you_mean(name, VARIANTS)}",
+                            field=names["robustness"])
+    for key, message in clock_problems(float(settings["plant_step"]), float(settings["control_rate"]),
+                                       settings["robustness"], names=names)[:1]:
+        other = "control_rate" if key == "control_rate" else "robustness"  # the clash is with the plant step
+        key = "plant_step" if "plant_step" in given and other not in given else other
+        raise UserError(message, field=names[key])
+
+
+def check_steps(settings: dict, duration: float, names: dict | None = None, given=()) -> None:
+    """The clock over settle + `duration` + hold within its bounds (simulate.master.span_problems)
+    before the plant is built: a --plant-step of 1e-12 s or a --control-rate of 1e-6 Hz would never
+    end. `names`, `given` as for `check_settings`."""
+    from .master import STUDY_NAMES, span_problems
+
+    names = {**STUDY_NAMES, **(names or {})}
     span = float(settings["settle"]) + float(duration) + float(settings["hold"])
-    cap = LIMITS["simulation_steps"].value()
-    for key, steps in (("plant_step", span / float(settings["plant_step"])),
-                       ("control_rate", span * float(settings["control_rate"]))):
-        if steps > cap:
-            raise UserError(f"{steps:.3g} {key.split('_')[0]} steps over {span:g} s (settle + motion + "
-                            f"hold) is more than the limit of {cap} ({LIMITS['simulation_steps'].hint()})",
-                            field=f"simulate.{key}")
+    for key, message in span_problems(float(settings["plant_step"]), float(settings["control_rate"]), span,
+                                      names=names)[:1]:
+        if key not in given:  # a long --hold makes it large
+            key = next((k for k in ("hold", "settle") if k in given), key)
+        raise UserError(message, field=names[key])
 
 
 def settings_from(section: dict | None, **overrides) -> dict:
@@ -272,25 +295,22 @@ def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, f
 
 
 def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir: str | Path | None = None,
-                    fmu: str | Path | None = None, progress=None, save: bool = True) -> dict:
+                    fmu: str | Path | None = None, progress=None, save: bool = True,
+                    names: dict | None = None, given=()) -> dict:
     """Play RESULT on the plant (nominal, then each robustness variant); write simulate.json and
-    simulated.npz into its folder (or `out_dir`); return simulate.json's content."""
+    simulated.npz into its folder (or `out_dir`); return simulate.json's content. `names`,
+    `given`: how errors in `settings` name them (`check_settings`)."""
     from ..export.tables import write_json
     from .params import robot_for_plant
     from .record import simulated_reference
-    from .variants import VARIANTS, describe
+    from .variants import describe
 
     started = time.perf_counter()
     settings = settings_from(settings)
+    check_settings(settings, names, given)
     inputs = find_inputs(result)
-    check_steps(settings, inputs.reference.duration)
+    check_steps(settings, inputs.reference.duration, names, given)
     out = Path(out_dir) if out_dir else inputs.out_dir
-    for name in settings["robustness"]:
-        if name not in VARIANTS:
-            from ..errors import did_you_mean
-
-            raise UserError(f"unknown robustness variant '{name}'{did_you_mean(name, VARIANTS)}",
-                            field="simulate.robustness")
     robot = robot_for_plant(inputs.plant, source=str(result))
     if list(robot.joint_names) != list(inputs.reference.joint_names):
         raise UserError("the reference's joints are not the robot's", source=str(result))

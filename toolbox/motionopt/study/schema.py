@@ -690,20 +690,15 @@ class Simulate(Model):
 
     def _check_whole_plant_steps(self):
         """The control period and the delay variants' delays are whole numbers of plant steps (the
-        simulate stage's own rule): refused here, not by the stage after the solve."""
-        from ..simulate.master import whole_steps
-        from ..simulate.variants import split
+        simulate stage's own rule, simulate.master.clock_problems): refused here, not by the stage
+        after the solve."""
+        from ..simulate.master import clock_problems
 
-        not_whole = f"not a whole number of plant steps (simulate.plant_step = {self.plant_step:g} s)"
-        if whole_steps(1.0 / self.control_rate, self.plant_step) is None:
-            key = "control_rate" if "control_rate" in self.model_fields_set else "plant_step"
-            raise field_error((key,), f"the control period 1 / simulate.control_rate = "
-                              f"{1.0 / self.control_rate:.6g} s is {not_whole}")
-        for i, name in enumerate(self.robustness):
-            delay = split(name)[1]
-            if delay and whole_steps(delay, self.plant_step) is None:
-                raise field_error(("robustness", i),
-                                  f"variant '{name}' delays commands by {delay:g} s, {not_whole}")
+        for key, message in clock_problems(self.plant_step, self.control_rate, self.robustness)[:1]:
+            if key == "control_rate":
+                raise field_error(("control_rate" if "control_rate" in self.model_fields_set else "plant_step",),
+                                  message)
+            raise field_error(("robustness", key), message)
 
 
 class Sweep(Model):

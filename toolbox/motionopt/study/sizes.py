@@ -93,13 +93,15 @@ def size_problems(config, n_joints: int) -> list[tuple[tuple, str]]:
 
 
 def _simulation_problems(config, sim, n_joints: int) -> list[tuple[tuple, str]]:
-    """The simulate stage's step counts and recorded samples (a plant_step of 1e-12 s would never
-    end, a record_rate of 1e12 Hz would not fit in memory)."""
+    """The simulate stage's clock and recorded samples (a plant_step of 1e-12 s or a control_rate
+    of 1e-6 Hz would never end, a record_rate of 1e12 Hz would not fit in memory); the clock's
+    rules are the stage's own (simulate.master.span_problems)."""
+    from ..simulate.master import span_problems
+
     m = config.motion
-    longest = m.duration_bounds[1] if m.free_time and m.duration_bounds else m.duration
+    bounded = m.free_time and m.duration_bounds
+    shortest, longest = m.duration_bounds if bounded else (m.duration, m.duration)
     span = sim.settle + longest + sim.hold
-    out = []
-    cap = LIMITS["simulation_steps"].value()
 
     def culprit(key):  # the value the user set that makes it large: the rate, else settle/hold/duration
         if key in sim.model_fields_set:
@@ -107,13 +109,10 @@ def _simulation_problems(config, sim, n_joints: int) -> list[tuple[tuple, str]]:
         given = [k for k in ("settle", "hold") if k in sim.model_fields_set]
         if given:
             return ("simulate", max(given, key=lambda k: getattr(sim, k)))
-        return ("motion", "duration_bounds" if m.free_time and m.duration_bounds else "duration")
+        return ("motion", "duration_bounds" if bounded else "duration")
 
-    for key, steps in (("plant_step", span / sim.plant_step), ("control_rate", span * sim.control_rate)):
-        if steps > cap:
-            out.append((culprit(key), f"{steps:.3g} {key.split('_')[0]} steps over {span:g} s "
-                        f"(settle + motion + hold) is more than the limit of {cap} "
-                        f"({LIMITS['simulation_steps'].hint()})"))
+    out = [(culprit(key), message) for key, message in
+           span_problems(sim.plant_step, sim.control_rate, sim.settle + shortest + sim.hold, span)]
     rate = sim.record_rate or sim.control_rate
     samples, cap = span * rate, LIMITS["samples"].value()
     if samples > cap:
