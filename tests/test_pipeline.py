@@ -192,8 +192,8 @@ def test_post_stage_runs_again_alone(mini_kick_run, tmp_path, monkeypatch):
     assert StudyStore(store_dir).inspect(point.name).finished
     assert _run(["status", str(store_dir)], cwd=tmp_path).returncode == 0
 
-    def failing(problem, config, post_cfg, ref, out_dir, summary):  # a check that now fails
-        real(problem, config, post_cfg, ref, out_dir, summary)
+    def failing(robot, config, post_cfg, ref, out_dir, summary):  # a check that now fails
+        real(robot, config, post_cfg, ref, out_dir, summary)
         summary.update(post_ok=False, post_failure="toppra: planted")
 
     real = pipeline._post
@@ -211,6 +211,85 @@ def test_post_stage_runs_again_alone(mini_kick_run, tmp_path, monkeypatch):
     bad = _run(["post", str(tmp_path)], cwd=tmp_path)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
     assert "not a finished point" in bad.stderr and "Traceback" not in bad.stderr
+
+
+# `motionopt ARGS...` in a child where building a problem, solving a posture or calling IPOPT raises
+NO_OPTIMIZER = """
+import sys, casadi, motionopt.posture, motionopt.problem.build, motionopt.solve
+def forbidden(*args, **kwargs):
+    raise AssertionError("a stage after the optimizer built the problem or called IPOPT")
+for module, name in ((motionopt.problem.build, "build_problem"), (motionopt.posture, "resolve_postures"),
+                     (motionopt.posture, "solve_posture"), (motionopt.solve, "solve"), (casadi, "nlpsol")):
+    setattr(module, name, forbidden)
+from motionopt.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _run_without_optimizer(args, cwd):
+    """`motionopt ARGS` with the optimizer's entry points replaced by failures, on the one-thread
+    BLAS of a point process (study.executor.point_env): another thread count sums in another order,
+    and measured on the mini kick that moves a transition's worst CoP ratio by 1e-4 and its time."""
+    from motionopt.study.executor import THREAD_VARS
+
+    proc = subprocess.run([sys.executable, "-c", NO_OPTIMIZER, *args], cwd=cwd, capture_output=True,
+                          text=True, env={**os.environ, **{v: "1" for v in THREAD_VARS}}, timeout=900)
+    assert "AssertionError" not in proc.stderr, proc.stderr
+    return proc
+
+
+def _repost_unchanged(point) -> None:
+    """`motionopt post` on a point writes the post.json and result fields the pipeline wrote."""
+    from motionopt.post.commands import POST_FIELDS
+
+    result, post = (json.loads((point / name).read_text()) for name in ("result.json", "post.json"))
+    proc = _run_without_optimizer(["post", str(point)], cwd=point.parent)
+    assert proc.returncode == (0 if post["ok"] else 1), proc.stderr
+    assert json.loads((point / "post.json").read_text()) == post
+    # the post fields, all three written (the pipeline leaves out a post_error it did not have)
+    assert json.loads((point / "result.json").read_text()) == {**result, **{k: result.get(k) for k in POST_FIELDS}}
+
+
+def test_stages_after_the_optimizer_run_from_the_point_folder_alone(mini_kick_run, tmp_path):
+    """post, export, simulate, report and dashboard on a solved point: none builds the problem,
+    solves a posture or calls IPOPT, and post finds what the pipeline found."""
+    import shutil
+
+    _, out = mini_kick_run
+    shutil.copytree(out, tmp_path / "store")
+    (point,) = [p for p in (tmp_path / "store").iterdir() if (p / "reference.npz").is_file()]
+    _repost_unchanged(point)
+    for args, codes in ((["export", str(point), "--format", "csv", "--out", str(tmp_path / "export")], (0,)),
+                        (["simulate", str(point), "--no-robustness", "--hold", "0.5",
+                          "--out", str(tmp_path / "sim")], (0, 1)),
+                        (["report", str(point), "--out", str(tmp_path / "report")], (0,)),
+                        (["dashboard", str(point), "--save", str(tmp_path / "kick.rrd"), "--no-robot-3d"], (0,))):
+        proc = _run_without_optimizer(args, cwd=tmp_path)
+        assert proc.returncode in codes, (args[0], proc.stderr)
+    assert (tmp_path / "export" / "reference.csv").is_file() and (tmp_path / "sim" / "simulate.json").is_file()
+    assert (tmp_path / "report" / "report.md").is_file() and (tmp_path / "kick.rrd").stat().st_size > 0
+
+
+def test_post_of_a_carried_object_runs_from_the_point_folder_alone(tmp_path):
+    """A mini kick holding an object in its hand (no mini study carries one): `motionopt post`
+    rebuilds the robot carrying it from reference.npz's meta.object, without the problem, and
+    finds what the pipeline found."""
+    import yaml
+
+    from motionopt.model import load_robot
+    from motionopt.problem.build import saved_robot
+
+    study = tmp_path / "held.yaml"
+    study.write_text(f"name: held\nextends: {ROOT / 'studies' / 'mini_kick.yaml'}\n"
+                     "motion:\n  object: {mass: 0.3, hands: [hand], size: [0.08, 0.08, 0.08]}\n"
+                     "exports: {formats: []}\n")
+    proc = _run(["run", str(study), "--out", str(tmp_path / "runs")], cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    (point,) = [p for p in (tmp_path / "runs").iterdir() if (p / "reference.npz").is_file()]
+    config = yaml.safe_load((point / "config.yaml").read_text())
+    carried = saved_robot(config, Reference.load(point / "reference.npz").meta["object"])
+    assert carried.total_mass == pytest.approx(load_robot("mini_biped").total_mass + 0.3)
+    _repost_unchanged(point)
 
 
 def test_report_of_the_solved_mini_kick_writes_a_filmstrip_that_moves(mini_kick_run, tmp_path):

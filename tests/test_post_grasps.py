@@ -128,3 +128,24 @@ def test_a_tie_to_round_off_keeps_the_earlier_candidate():
     assert how == "least_squares" and np.array_equal(w, a)
     w, r, how = _best([(28.0 * (1 + 10 * TIE), a, "least_squares"), (28.0, b, "minimax")])
     assert how == "minimax"
+
+
+def test_the_object_from_the_reference_meta_is_the_optimized_one():
+    """`numeric.with_object_meta` on the JSON meta.object `with_object` wrote (a point folder's
+    reference.npz) gives the same model, both hands' grasps included: `motionopt post` checks the
+    robot the motion was optimized for without building its problem."""
+    import json
+
+    base = load_robot("talos")
+    q_full = base.postures["half_sitting"]
+    data = base.new_data()
+    pin.framesForwardKinematics(base.model, data, q_full)
+    mid = 0.5 * (data.oMf[base.frame_id(HANDS[0])].translation + data.oMf[base.frame_id(HANDS[1])].translation)
+    robot, meta = numeric.with_object(base, HANDS, 8.0, 0.12 * np.eye(3), pin.SE3(np.eye(3), mid), q_full)
+    again = numeric.with_object_meta(base, json.loads(json.dumps(meta)))
+    a, b = robot.model, again.model
+    assert [f.name for f in a.frames] == [f.name for f in b.frames]
+    assert all(np.array_equal(f.placement.homogeneous, g.placement.homogeneous) for f, g in zip(a.frames, b.frames))
+    assert all(np.array_equal(i.toDynamicParameters(), j.toDynamicParameters())
+               for i, j in zip(a.inertias, b.inertias))
+    assert again.grasps == robot.grasps and len(again.grasps) == 1

@@ -387,13 +387,31 @@ def with_object(robot: RobotModel, hands: list[str], mass: float, inertia: np.nd
     mass, inertia, hands, placements (hand frame -> 4x4 hand-to-object transform)."""
     import pinocchio as pin
 
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, np.asarray(q_full, float))
+    hMo = {h: data.oMf[robot.frame_id(h)].actInv(oMo) for h in hands}
+    meta = {"mass": float(mass), "inertia": np.asarray(inertia, float).tolist(), "hands": list(hands),
+            "placements": {h: M.homogeneous.tolist() for h, M in hMo.items()}}
+    return _holding(robot, hands, mass, inertia, hMo), meta
+
+
+def with_object_meta(robot: RobotModel, meta: dict) -> RobotModel:
+    """The robot carrying the object `meta` describes (`reference.meta["object"]`, as
+    `with_object` wrote it): the same model again from a point folder, with no posture to solve."""
+    import pinocchio as pin
+
+    hMo = {h: pin.SE3(np.asarray(M, float)) for h, M in meta["placements"].items()}
+    return _holding(robot, list(meta["hands"]), meta["mass"], np.asarray(meta["inertia"], float), hMo)
+
+
+def _holding(robot: RobotModel, hands: list[str], mass: float, inertia: np.ndarray, hMo: dict) -> RobotModel:
+    """`with_object`'s copy of the robot, from each hand's hand-to-object placement `hMo`."""
+    import pinocchio as pin
+
     from .model.robot import Grasp
 
     model = robot.model.copy()
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, np.asarray(q_full, float))
     fids = [robot.frame_id(h) for h in hands]
-    hMo = {h: data.oMf[f].actInv(oMo) for h, f in zip(hands, fids)}
     first = model.frames[fids[0]]
     jMo = first.placement * hMo[hands[0]]         # the object in the first hand's joint frame
     model.inertias[first.parentJoint] = model.inertias[first.parentJoint] + \
@@ -407,6 +425,4 @@ def with_object(robot: RobotModel, hands: list[str], mass: float, inertia: np.nd
                                        pin.FrameType.OP_FRAME))
         grasps[name] = Grasp(name=name, frame=h, frame_id=int(f), object_frame=f"object_grasp:{h}",
                              object_frame_id=int(gid))
-    meta = {"mass": float(mass), "inertia": np.asarray(inertia, float).tolist(), "hands": list(hands),
-            "placements": {h: M.homogeneous.tolist() for h, M in hMo.items()}}
-    return replace(robot, model=model, grasps=grasps), meta
+    return replace(robot, model=model, grasps=grasps)

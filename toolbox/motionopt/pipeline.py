@@ -452,7 +452,7 @@ def _downstream(problem, outcome, config, out_dir: Path, summary: dict, progress
     summary["reference"] = "reference.npz"
     with phases("post", "checks against the robot's limits (between the points, toppra, retiming, "
                         "ruckig transitions from and to rest)"):
-        _post(problem, config, post_cfg, ref, out_dir, summary)
+        _post(problem.robot, config, post_cfg, ref, out_dir, summary)
     if summary.get("post_error"):
         announce(progress, "post", f"failed: {summary['post_error']}")
     else:
@@ -501,8 +501,10 @@ def _simulate(sim_cfg: dict, out_dir: Path, summary: dict, progress) -> None:
         announce(progress, "simulate", f"failed: {exc}")
 
 
-def _post(problem, config, post_cfg, ref, out_dir: Path, summary: dict) -> None:
-    """post.json and the summary's post fields (a UserError becomes `post_error`)."""
+def _post(robot, config, post_cfg, ref, out_dir: Path, summary: dict) -> None:
+    """post.json and the summary's post fields (a UserError becomes `post_error`). `robot`: the
+    problem's (extra masses, carried object), the only thing of the problem the checks need, so
+    that `motionopt post` can rerun them from the point folder (problem.build.saved_robot)."""
     try:
         from .post import post_process, write_post_report
 
@@ -515,7 +517,7 @@ def _post(problem, config, post_cfg, ref, out_dir: Path, summary: dict) -> None:
             from .model import load_robot
 
             unloaded = load_robot(config["robot"])
-        report = post_process(ref, problem.robot, options, robot_without_payload=unloaded)
+        report = post_process(ref, robot, options, robot_without_payload=unloaded)
         write_post_report(out_dir / "post.json", report)
         summary["post_ok"] = bool(report.get("ok"))
         failures = report.get("failures") or []

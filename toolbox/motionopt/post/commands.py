@@ -76,19 +76,22 @@ def repost(folder, progress=None) -> dict:
             raise UserError("a run is writing this point now; try again when it is done", source=str(folder))
         config = yaml.safe_load((folder / "config.yaml").read_text(encoding="utf-8")) or {}
         post_cfg = config.get("post") or {}
-        announce(progress, "post", f"{folder}: the robot and the problem of the point (from config.yaml)")
-        problem = _problem(config, progress)
+        from ..problem.build import saved_robot
         from ..reference import Reference
 
         verify_beside(folder / "reference.npz")
         ref = Reference.load(folder / "reference.npz")
+        announce(progress, "post", f"{folder}: the robot of the point (from config.yaml and reference.npz)")
+        # the robot the point was optimized for, from its files alone: no posture solve, no
+        # problem built, no IPOPT after the optimizer
+        robot = saved_robot(config, ref.meta.get("object"))
         from ..phases import Phases
         from ..pipeline import _post
 
         fields: dict = {}
         with Phases(progress)("post", f"{folder}: checks against the robot's limits (between the "
                               "points, toppra, retiming, ruckig transitions from and to rest)"):
-            _post(problem, config, post_cfg, ref, folder, fields)
+            _post(robot, config, post_cfg, ref, folder, fields)
         fields = {k: fields.get(k) for k in POST_FIELDS}
         result = json.loads((folder / "result.json").read_text(encoding="utf-8"))
         result.update(fields)
@@ -98,12 +101,3 @@ def repost(folder, progress=None) -> dict:
         store.write_summary(digest, record)
         store.write_tables()
     return fields
-
-
-def _problem(config: dict, progress):
-    """The point's problem as the pipeline built it (postures resolved the same way)."""
-    from ..posture import resolve_postures
-    from ..problem.build import build_problem
-
-    motion_config, _ = resolve_postures(config, progress)
-    return build_problem(motion_config)

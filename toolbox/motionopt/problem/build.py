@@ -141,18 +141,9 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     """Resolve robot, contacts, postures, layout and terms of a study point."""
     import pinocchio as pin
 
-    from ..numeric import with_extra_masses
-
     motion = config["motion"]
     disc = config["discretization"]
-    if robot is None:
-        robot = load_robot(_robot_path(config["robot"], base_dir))
-    masses = []
-    for k, m in enumerate(motion.get("extra_masses") or []):
-        if not robot.model.existFrame(m["frame"]):
-            raise FieldError(("motion", "extra_masses", k, "frame"), f"unknown frame '{m['frame']}'")
-        masses.append((m["frame"], float(m["mass"]), np.asarray(m.get("offset") or [0, 0, 0], float)))
-    robot = with_extra_masses(robot, masses)
+    robot = _robot_with_masses(config, base_dir, robot)
 
     contacts = list(motion.get("contacts") or [])
     for k, c in enumerate(contacts):
@@ -263,6 +254,36 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
                          layout=layout, terms=terms, initial_q=q_init, final_q=q_final,
                          duration=float(motion["duration"]), free_time=layout.free_time,
                          duration_bounds=bounds, joint_bounds=(lo, hi), object=object_meta)
+
+
+def saved_robot(config: dict, object_meta: dict | None, *, base_dir: Path | None = None) -> RobotModel:
+    """The robot `build_problem` made for a finished point, from its config.yaml and its
+    reference's carried object (`reference.meta["object"]`, placements included): what the stages
+    after the optimizer need, without solving postures or building the problem."""
+    from ..errors import UserError
+    from ..numeric import with_object_meta
+
+    robot = _robot_with_masses(config, base_dir)
+    if not (config.get("motion") or {}).get("object"):
+        return robot
+    if not object_meta:
+        raise UserError("the study carries an object but the point's reference.npz does not describe "
+                        "it (no meta.object): run the point again", field="motion.object")
+    return with_object_meta(robot, object_meta)
+
+
+def _robot_with_masses(config: dict, base_dir: Path | None, robot: RobotModel | None = None) -> RobotModel:
+    """The study's robot (loaded unless given) with its motion.extra_masses merged in."""
+    from ..numeric import with_extra_masses
+
+    if robot is None:
+        robot = load_robot(_robot_path(config["robot"], base_dir))
+    masses = []
+    for k, m in enumerate((config.get("motion") or {}).get("extra_masses") or []):
+        if not robot.model.existFrame(m["frame"]):
+            raise FieldError(("motion", "extra_masses", k, "frame"), f"unknown frame '{m['frame']}'")
+        masses.append((m["frame"], float(m["mass"]), np.asarray(m.get("offset") or [0, 0, 0], float)))
+    return with_extra_masses(robot, masses)
 
 
 OBJECT_REACH = 1.0  # m: an object's centre is at most this far beyond half its box's diagonal from a hand
