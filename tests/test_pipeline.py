@@ -270,6 +270,24 @@ def test_stages_after_the_optimizer_run_from_the_point_folder_alone(mini_kick_ru
     assert (tmp_path / "report" / "report.md").is_file() and (tmp_path / "kick.rrd").stat().st_size > 0
 
 
+def test_post_rerun_from_a_shell_with_threaded_blas_finds_what_the_pipeline_found(mini_kick_run, tmp_path):
+    """`python -m motionopt post` with no thread variable set (a user's shell: BLAS on every core)
+    writes the pipeline's post.json: the CLI sets the point processes' one-thread BLAS itself."""
+    import shutil
+
+    from motionopt.study.executor import THREAD_VARS
+
+    _, out = mini_kick_run
+    shutil.copytree(out, tmp_path / "store")
+    (point,) = [p for p in (tmp_path / "store").iterdir() if (p / "reference.npz").is_file()]
+    post = json.loads((point / "post.json").read_text())
+    env = {k: v for k, v in os.environ.items() if k not in THREAD_VARS}
+    proc = subprocess.run([sys.executable, "-m", "motionopt", "post", str(point)], cwd=tmp_path,
+                          capture_output=True, text=True, env=env, timeout=900)
+    assert proc.returncode == (0 if post["ok"] else 1), proc.stderr
+    assert json.loads((point / "post.json").read_text()) == post
+
+
 def test_post_of_a_carried_object_runs_from_the_point_folder_alone(tmp_path):
     """A mini kick holding an object in its hand (no mini study carries one): `motionopt post`
     rebuilds the robot carrying it from reference.npz's meta.object, without the problem, and

@@ -46,7 +46,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_thread_blas() -> None:
+    """Every command computes with the one-thread BLAS of the point processes
+    (`study.executor.point_env`), unless the user set the variables: BLAS on more threads sums in
+    another order, and `motionopt post` rerun in a shell moved the mini kick's worst transition
+    CoP ratio by 1e-4 and two of its instants. Set before any stage imports numpy."""
+    import os
+
+    from .study.executor import blas_env
+
+    os.environ.update(blas_env())
+
+
 def main(argv: list[str] | None = None) -> int:
+    _one_thread_blas()
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
