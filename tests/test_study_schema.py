@@ -13,8 +13,13 @@ from pydantic import BaseModel, ValidationError
 
 from motionopt.study.diagnostics import _split, model_keys
 from motionopt.study.loader import dump_study, load_study
-from motionopt.study.schema import (CONSTRAINT_TYPES, CRITERION_TYPES, FrozenDict, StudyConfig,
-                                    canonical_json, point_hash)
+from motionopt.export import FORMATS
+from motionopt.ipopt_options import LINEAR_SOLVERS
+from motionopt.problem.hessians import HESSIANS
+from motionopt.simulate.choices import COLLISION_MODES, FRICTION_MODELS, GROUND_PRESETS, SOURCES
+from motionopt.simulate.variants import VARIANTS
+from motionopt.study.schema import (CONSTRAINT_TYPES, CRITERION_TYPES, Exports, FrozenDict, Simulate, Solver,
+                                    StudyConfig, canonical_json, point_hash)
 
 DATA = Path(__file__).parent / "data" / "studies"
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "studies.md"
@@ -174,3 +179,36 @@ def test_every_study_in_the_docs_loads(tmp_path):
         path = tmp_path / f"doc{i}.yaml"
         path.write_text(block, encoding="utf-8")
         load_study(path)
+
+
+# enumerated fields and the constant of the code that uses them
+ENUMERATED = [(Solver, "hessian", HESSIANS), (Solver, "linear_solver", LINEAR_SOLVERS),
+              (Exports, "formats", FORMATS), (Simulate, "source", SOURCES),
+              (Simulate, "ground", tuple(GROUND_PRESETS)), (Simulate, "friction", FRICTION_MODELS),
+              (Simulate, "collision", COLLISION_MODES)]
+
+
+def _choices(model, field):
+    """The values a field accepts (of its items, for a list)."""
+    tp = model.model_fields[field].annotation
+    if typing.get_origin(tp) is tuple:
+        tp = typing.get_args(tp)[0]
+    return typing.get_args(tp)
+
+
+@pytest.mark.parametrize("model, field, constant", ENUMERATED, ids=lambda v: getattr(v, "__name__", None))
+def test_enumerated_fields_accept_the_values_of_their_constant(model, field, constant):
+    """The schema's choices are the code's: a value added to the constant is accepted at load."""
+    assert _choices(model, field) == tuple(constant)
+    for value in constant:
+        model.model_validate({field: [value] if field == "formats" else value})
+    with pytest.raises(ValidationError):
+        model.model_validate({field: ["nope"] if field == "formats" else "nope"})
+
+
+@pytest.mark.parametrize("field, values", [(f, c) for _, f, c in ENUMERATED] + [("robustness", tuple(VARIANTS))],
+                         ids=lambda v: v if isinstance(v, str) else None)
+def test_docs_list_every_accepted_value(field, values):
+    rows = [line for line in DOCS.read_text(encoding="utf-8").splitlines() if line.startswith(f"| `{field}` |")]
+    assert any(all(f"`{v}`" in row for v in values) for row in rows), (
+        f"no row of `{field}` in docs/studies.md lists all of {values}")

@@ -23,6 +23,7 @@ from ..cache import content_hash, verify_cached
 from .build import MotionProblem
 from .compiled import OPTIMIZED, Build, LibraryBuilder, choose, compile_mode, generate
 from .compiled import load as load_external
+from .hessians import HESSIANS
 from .point import PointSymbols
 from .terms import Block
 
@@ -193,9 +194,6 @@ def _point_outputs(problem: MotionProblem, pt: PointSymbols, group: Group, w, pp
             rows.append(ca.vec(b.expr(pt)))
     g = ca.vertcat(*rows) if rows else ca.SX(0, 1)
     return obj, g
-
-
-HESSIANS = ("exact", "gauss-newton", "exact-constraints", "limited-memory")
 
 
 def _code_key(*methods) -> str:

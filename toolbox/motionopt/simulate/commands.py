@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from .choices import COLLISION_MODES, FRICTION_MODELS, GROUND_PRESETS, SOURCES
 from .variants import VARIANTS
 
 
@@ -22,12 +23,12 @@ def register(subparsers) -> None:
     )
     p.add_argument("result", metavar="RESULT", help="run folder, export folder or reference .npz")
     p.add_argument("--out", metavar="DIR", help="folder for simulate.json and simulated.npz (default: RESULT)")
-    p.add_argument("--source", choices=("auto", "fmu", "reference"),
+    p.add_argument("--source", choices=SOURCES,
                    help="reference source: the exported FMU, the reference itself, or auto (FMU if any)")
     p.add_argument("--fmu", metavar="FILE", help="this FMU as the reference source")
-    p.add_argument("--ground", choices=("stiff", "default", "soft"), help="ground contact preset")
-    p.add_argument("--friction", choices=("eq4", "coulomb", "none"), help="plant joint friction model")
-    p.add_argument("--collision", choices=("soles", "meshes"),
+    p.add_argument("--ground", choices=tuple(GROUND_PRESETS), help="ground contact preset")
+    p.add_argument("--friction", choices=FRICTION_MODELS, help="plant joint friction model")
+    p.add_argument("--collision", choices=COLLISION_MODES,
                    help="ground contact of the soles only, or also the URDF collision meshes")
     p.add_argument("--stabilizer", choices=("on", "off"),
                    help="the balance stabilizer around the joint PD (default: on, docs/simulate.md)")

@@ -24,18 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError
+from .choices import COLLISION_MODES, FRICTION_MODELS, GROUND_PRESETS
 
-# Ground contact presets: MuJoCo solref (time constant [s], damping ratio) and solimp of the
-# sole-ground pairs. The time constant is the contact's spring-damper settling time: smaller is
-# stiffer (MuJoCo needs >= 2 plant steps; 2 steps chatters). mini_biped standing on one foot
-# (262 N) sinks 0.03 mm (stiff), 0.36 mm (default), 3.1 mm (soft); Talos: docs/simulate.md.
-GROUND_PRESETS = {
-    "stiff": {"solref": (0.004, 1.0), "solimp": (0.95, 0.99, 0.001, 0.5, 2.0)},
-    "default": {"solref": (0.01, 1.0), "solimp": (0.9, 0.95, 0.001, 0.5, 2.0)},
-    "soft": {"solref": (0.04, 1.0), "solimp": (0.9, 0.95, 0.002, 0.5, 2.0)},
-}
-FRICTION_MODELS = ("eq4", "coulomb", "none")
-COLLISION_MODES = ("soles", "meshes")
 
 # contype / conaffinity bits: robot meshes (self and ground), the carried object (ground only)
 _MESH_BIT, _OBJECT_BIT = 2, 4

@@ -23,6 +23,13 @@ from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, AfterVal
                       field_validator, model_validator)
 from pydantic_core import PydanticCustomError
 
+# the choices of the enumerated fields come from the modules that use them (light ones: no casadi,
+# no MuJoCo), so a value added there is accepted here
+from ..export import FORMATS as EXPORT_FORMATS
+from ..ipopt_options import LINEAR_SOLVERS
+from ..problem.hessians import HESSIANS
+from ..simulate.choices import COLLISION_MODES, FRICTION_MODELS, GROUND_PRESETS, SOURCES
+
 # ---- value types ----------------------------------------------------------------------------
 
 
@@ -578,10 +585,10 @@ def _ipopt_options(options):
 
 
 class Solver(Model):
-    hessian: Literal["exact", "gauss-newton", "limited-memory"] = "exact"
+    hessian: Literal[HESSIANS] = "exact"
     tol: Positive = 1.0e-6
     max_iter: Annotated[Int, Field(ge=0, le=2**31 - 1)] = 500  # IPOPT's integer range
-    linear_solver: Literal["mumps", "spral", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso"] = "mumps"
+    linear_solver: Literal[LINEAR_SOLVERS] = "mumps"
     print_level: Annotated[Int, Field(ge=0, le=12)] = 0
     compile: Bool = True
     time_limit: Positive = 900.0
@@ -618,11 +625,8 @@ class Post(Model):
         return self
 
 
-EXPORT_FORMATS = ("csv", "openhrp", "fmu2", "fmu3")
-
-
 class Exports(Model):
-    formats: tuple[Literal["csv", "openhrp", "fmu2", "fmu3"], ...] = ("csv",)
+    formats: tuple[Literal[EXPORT_FORMATS], ...] = ("csv",)
 
     @model_validator(mode="after")
     def _check(self):
@@ -656,14 +660,14 @@ class Simulate(Model):
     PD + feed-forward controller on a MuJoCo plant, with a robustness set of plant variants."""
 
     enabled: Bool = False
-    source: Literal["auto", "fmu", "reference"] = "auto"
+    source: Literal[SOURCES] = "auto"
     plant_step: Positive = 0.001
     control_rate: Positive = 1000.0
     settle: NonNegative = 0.5         # s standing in the first sample before the motion starts
     hold: NonNegative = 1.0           # s simulated after the motion, holding its last sample
-    ground: Literal["stiff", "default", "soft"] = "default"
-    friction: Literal["eq4", "coulomb", "none"] = "eq4"
-    collision: Literal["soles", "meshes"] = "soles"
+    ground: Literal[tuple(GROUND_PRESETS)] = "default"
+    friction: Literal[FRICTION_MODELS] = "eq4"
+    collision: Literal[COLLISION_MODES] = "soles"
     gains: Map(Map(NonNegative)) = Field(default_factory=lambda: FrozenDict())  # type or joint -> {kp, kd}
     stabilizer: Bool = True           # the balance stabilizer around the joint PD (simulate/stabilizer.py)
     record_rate: Optional[Positive] = None  # simulated.npz rate (default: the control rate)
