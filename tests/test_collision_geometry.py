@@ -336,3 +336,17 @@ def test_support_subset_cache_round_trip_and_damage(cm, tmp_path, monkeypatch):
     assert np.array_equal(S3, S) and e3 == e
     S4, _ = cached_support_subset(V)  # rewritten whole
     assert np.array_equal(S4, S)
+
+
+def test_srdf_pairs_come_from_the_robot_model_not_robot_yaml(talos, monkeypatch):
+    """The collision model takes the SRDF the loader resolved (RobotModel.srdf): built with every
+    YAML read refused, it still leaves out the SRDF's pairs."""
+    import motionopt.yamlio
+    from motionopt.geometry.collision_model import _build
+
+    def refuse(path, **_):
+        raise AssertionError(f"read {path} again")
+
+    monkeypatch.setattr(motionopt.yamlio, "read_text_limited", refuse)
+    assert talos.srdf is not None and talos.srdf.name == "talos.srdf"
+    assert ("arm_left_1_link", "arm_left_3_link") in _build(talos).excluded["srdf"]

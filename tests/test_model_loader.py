@@ -135,3 +135,72 @@ def test_talos_has_30_actuated_joints_and_locked_grippers(talos):
     for name in talos.locked_joints:
         assert not talos.model.existJointName(name)
         assert name not in talos.joint_names
+
+
+SHIN_PAIR_SRDF = """<?xml version="1.0"?>
+<robot name="mini_biped">
+  <disable_collisions link1="left_shin" link2="right_shin" reason="Never"/>
+</robot>
+"""
+
+
+def _plant_excludes(robot) -> set:
+    from motionopt.simulate.plant import PlantOptions, build_spec
+
+    spec = build_spec(robot, PlantOptions(collision="meshes"))[0]
+    return {frozenset((e.bodyname1, e.bodyname2)) for e in spec.excludes}
+
+
+def test_robot_yaml_is_read_once(tmp_path):
+    """The SRDF path and `controller:` ride on the RobotModel, through copies and pickles: the
+    plant, the PD gains and the stabilizer gains are built with robot.yaml gone."""
+    import dataclasses
+    import pickle
+
+    from motionopt.simulate.controller import controller_gains
+    from motionopt.simulate.stabilizer import stabilizer_gains
+
+    folder = write_robot(tmp_path, "base: free-flyer", "base: free-flyer\nsrdf: {file: bot.srdf}")
+    (folder / "bot.srdf").write_text(SHIN_PAIR_SRDF)
+    robot = load_robot(folder)
+    (folder / "robot.yaml").rename(folder / "robot.yaml.away")
+    assert robot.srdf == (folder / "bot.srdf").resolve()
+    assert robot.controller["leg"] == {"kp": 500.0, "kd": 25.0}
+    with pytest.raises(TypeError):
+        robot.controller["leg"] = {}
+    for copy in (robot, pickle.loads(pickle.dumps(robot)), dataclasses.replace(robot, name="copy")):
+        assert copy.srdf == robot.srdf and copy.controller == robot.controller
+        assert controller_gains(copy)[1]["left_knee"] == "robot.yaml:leg"
+        assert stabilizer_gains(copy).k_com == 2.0
+        assert frozenset(("left_shin", "right_shin")) in _plant_excludes(copy)
+
+
+def test_controller_errors_name_the_line_after_loading(tmp_path):
+    """The loader only checks that `controller:` is a mapping; a bad gain is found when the
+    simulation asks for it, and still named by robot.yaml's line."""
+    from motionopt.simulate.controller import controller_gains
+
+    folder = write_robot(tmp_path, "leg:   {kp: 500.0", "leg:   {kq: 500.0")
+    robot = load_robot(folder)
+    (folder / "robot.yaml").rename(folder / "robot.yaml.away")
+    with pytest.raises(UserError) as exc:
+        controller_gains(robot)
+    line = line_of(BASE, "  leg:   {kp: 500.0")
+    assert f"robot.yaml:{line}: controller.leg.kq: unknown key 'kq'" in str(exc.value)
+    text = BASE[:BASE.index("controller:")] + "controller: [1]\n"  # the section is the file's last
+    (tmp_path / "list").mkdir()
+    message = load_error(write_robot(tmp_path / "list", text=text))
+    assert "controller: must be a mapping" in message
+
+
+def test_srdf_missing_is_a_load_error_and_absent_is_none(tmp_path):
+    """The loader's resolution is the one kept (the collision model's): an SRDF robot.yaml names
+    but that is missing is a one-line error naming the field at load time (the plant used to
+    fail later with a FileNotFoundError), and no `srdf` entry means no SRDF and no excluded pair."""
+    folder = write_robot(tmp_path, "base: free-flyer", "base: free-flyer\nsrdf: {file: bot.srdf}")
+    message = load_error(folder)
+    assert "srdf.file: file 'bot.srdf' not found next to robot.yaml" in message
+    (tmp_path / "plain").mkdir()
+    robot = load_robot(write_robot(tmp_path / "plain"))
+    assert robot.srdf is None
+    assert frozenset(("left_shin", "right_shin")) not in _plant_excludes(robot)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import stat
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,6 +47,45 @@ class Located:
         """A UserError for the field at `path`, formatted `file:line: field: message`."""
         dotted = dotted_path(path)
         return UserError(message, source=self.where(path), field=dotted or None)
+
+
+class Section(Mapping):
+    """A read-only part of a loaded YAML file that still knows its lines: kept on a loaded value
+    (e.g. RobotModel.controller) so that the code interpreting it later reports
+    `file:line: field: message` without reading the file again. Mappings inside are Sections,
+    lists tuples; plain attributes, so it pickles and copies."""
+
+    def __init__(self, data: dict | None = None, source: Path | None = None, path: tuple = (),
+                 lines: dict[tuple, int] | None = None):
+        self._source, self._path = source, tuple(path)
+        self._lines = {k: v for k, v in (lines or {}).items() if k[:len(self._path)] == self._path}
+        self._data = {k: self._frozen(v, self._path + (k,)) for k, v in (data or {}).items()}
+
+    def _frozen(self, value, path: tuple):
+        if isinstance(value, dict):
+            return Section(value, self._source, path, self._lines)
+        if isinstance(value, list):
+            return tuple(self._frozen(v, path + (i,)) for i, v in enumerate(value))
+        return value
+
+    def __getitem__(self, key):
+        return self._data[key]
+
+    def __iter__(self):
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __repr__(self) -> str:
+        return f"Section({dict(self._data)!r})"
+
+    def error(self, sub: tuple, message: str) -> UserError:
+        """A UserError for the field `sub` below this section, as `Located.error` words it."""
+        path = self._path + tuple(sub)
+        if self._source is None:
+            return UserError(message, field=dotted_path(path) or None)
+        return Located(data=None, source=self._source, lines=self._lines).error(path, message)
 
 
 def dotted_path(path: tuple) -> str:

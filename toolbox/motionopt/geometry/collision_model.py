@@ -14,7 +14,6 @@ pairs already touching in the rest posture (reported in `excluded`, with their r
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -76,9 +75,9 @@ def collision_model(robot) -> CollisionModel | None:
     """The robot's collision model (None when its URDF has no collision shapes), built once per
     robot model object (about 0.5 s for Talos: geometry loading and hulls)."""
     # the geometry depends on the URDF, the locked joints and the rest posture, not on masses or
-    # frames a carried object adds to a copy of the model
-    key = (str(robot.urdf), tuple(sorted(robot.locked_joints.items())), robot.floating_base,
-           robot.model.njoints)
+    # frames a carried object adds to a copy of the model; the SRDF disables pairs
+    key = (str(robot.urdf), str(robot.srdf), tuple(sorted(robot.locked_joints.items())),
+           robot.floating_base, robot.model.njoints)
     if key not in _CACHE:
         _CACHE[key] = _build(robot)
     return _CACHE[key]
@@ -177,18 +176,6 @@ def _rest_posture(robot) -> tuple[str, np.ndarray]:
     return "neutral", pin.neutral(robot.model)
 
 
-def _srdf_path(robot) -> Path | None:
-    """The SRDF robot.yaml names (its `srdf` entry, resolved like the loader does)."""
-    from ..yamlio import load_yaml
-    from .. model.loader import _resolve_source
-
-    doc = load_yaml(Path(robot.source) / "robot.yaml", what="robot file")
-    spec = doc.data or {}
-    if "srdf" not in spec:
-        return None
-    return _resolve_source(doc, ("srdf",), spec["srdf"], Path(robot.source))
-
-
 def _build(robot) -> CollisionModel | None:
     import pinocchio as pin
 
@@ -218,9 +205,8 @@ def _build(robot) -> CollisionModel | None:
 
     # geometry-object pairs: all, minus the SRDF's, minus same or adjacent joints
     geom.addAllCollisionPairs()
-    srdf = _srdf_path(robot)
-    if srdf is not None:
-        pin.removeCollisionPairs(reduced, geom, str(srdf))
+    if robot.srdf is not None:
+        pin.removeCollisionPairs(reduced, geom, str(robot.srdf))
     kept_objects = {(cp.first, cp.second) for cp in geom.collisionPairs}
 
     excluded = {"adjacent": [], "srdf": [], "touching at rest": []}

@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError, did_you_mean
-from ..yamlio import Located, load_yaml
+from ..yamlio import Located, Section, load_yaml
 from .packaged import package_root_for, packaged_file
 from .robot import Actuators, Contact, RobotModel, Sole
 
 _TOP_KEYS = {"name", "description", "urdf", "srdf", "base", "locked_joints", "contacts",
              "actuator_types", "joints", "postures",
-             "controller"}  # PD gains of `motionopt simulate`, read by simulate.controller
+             "controller"}  # PD gains of `motionopt simulate`: RobotModel.controller, for simulate.controller
 _SOURCE_KEYS = {"distribution", "file", "package"}
 _CONTACT_KEYS = {"frame", "mu", "sole"}
 _SOLE_KEYS = {"x_neg", "x_pos", "y_neg", "y_pos", "z_surf"}
@@ -192,7 +192,7 @@ def load_robot(name_or_path: str | Path) -> RobotModel:
         raise doc.error(("urdf",), f"cannot parse URDF {urdf.name}: {_native_detail(printed, error)}")
 
     # Postures from the SRDF, in the full model (before locking).
-    srdf_postures = {}
+    srdf_postures, srdf = {}, None
     if "srdf" in spec:
         srdf = _check_model_file(doc, ("srdf",), _resolve_source(doc, ("srdf",), spec["srdf"], robot_dir), "SRDF")
         with native_stderr() as printed:
@@ -256,8 +256,19 @@ def load_robot(name_or_path: str | Path) -> RobotModel:
         lower=np.array(model.lowerPositionLimit[q_index]),
         upper=np.array(model.upperPositionLimit[q_index]),
         actuators=actuators, contacts=contacts, locked_joints={k: float(v) for k, v in locked.items()},
-        postures=postures,
+        postures=postures, srdf=srdf,
+        joint_types=tuple((spec["joints"][j] or {}).get("type") for j in joint_names),
+        controller=_load_controller(doc, spec),
     )
+
+
+def _load_controller(doc, spec) -> Section:
+    """The `controller:` section, only checked to be a mapping: simulate.controller and
+    simulate.stabilizer interpret its gains (and name its lines) when a simulation asks."""
+    section = spec.get("controller") or {}
+    if not isinstance(section, dict):
+        raise doc.error(("controller",), "must be a mapping actuator-type or joint -> {kp, kd}")
+    return Section(section, doc.source, ("controller",), doc.lines)
 
 
 def _load_actuators(doc, spec, model, joint_names, v_index) -> Actuators:

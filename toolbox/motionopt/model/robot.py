@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..yamlio import Section
+
 
 @dataclass(frozen=True)
 class Sole:
@@ -106,6 +108,10 @@ class RobotModel:
     locked_joints: dict[str, float]
     postures: dict[str, np.ndarray] = field(default_factory=dict)
     grasps: dict[str, Grasp] = field(default_factory=dict)  # a carried object's closed chains
+    # what robot.yaml says beyond the model, so that no stage re-reads the file:
+    srdf: Path | None = None  # the SRDF it names, resolved and checked by the loader
+    joint_types: tuple[str | None, ...] = ()  # actuator type of each joint (None: untyped)
+    controller: Section = field(default_factory=Section)  # its `controller:`, for simulate
 
     @property
     def nq(self) -> int:

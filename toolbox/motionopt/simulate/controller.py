@@ -15,8 +15,8 @@ the master owns time, delays and the plant.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -60,25 +60,19 @@ class JointPD:
 
 
 def controller_gains(robot, overrides: dict | None = None) -> tuple[JointPD, dict]:
-    """The PD gains of `robot` (robot.yaml `controller:`, then `overrides` by type or joint name,
-    then the default). Returns the controller and, per joint, where its gains came from."""
-    from ..yamlio import load_yaml
-
-    path = Path(robot.source) / "robot.yaml"
-    doc = load_yaml(path, what="robot file")
-    section = (doc.data or {}).get("controller") or {}
-    if not isinstance(section, dict):
-        raise doc.error(("controller",), "must be a mapping actuator-type or joint -> {kp, kd}")
-    types = _joint_types(doc.data or {}, robot.joint_names)
+    """The PD gains of `robot` (robot.yaml `controller:`, as the loader kept it on the RobotModel,
+    then `overrides` by type or joint name, then the default). Returns the controller and, per
+    joint, where its gains came from."""
+    types = dict(zip(robot.joint_names, robot.joint_types))
     known = set(types.values()) | set(robot.joint_names)
-    section = {k: v for k, v in section.items() if k != STABILIZER_KEY}
+    section = {k: v for k, v in robot.controller.items() if k != STABILIZER_KEY}
     for key, entry in section.items():
         if key not in known:
             from ..errors import did_you_mean
 
-            raise doc.error(("controller", key), f"'{key}' is neither an actuator type nor a joint "
-                            f"of the robot{did_you_mean(key, sorted(known))}")
-        _check_gains(entry, lambda sub, msg, key=key: doc.error(("controller", key) + sub, msg))
+            raise robot.controller.error((key,), f"'{key}' is neither an actuator type nor a joint "
+                                         f"of the robot{did_you_mean(key, sorted(known))}")
+        _check_gains(entry, lambda sub, msg, key=key: robot.controller.error((key,) + sub, msg))
     for key, entry in (overrides or {}).items():
         if key not in known:
             from ..errors import did_you_mean
@@ -104,13 +98,8 @@ def controller_gains(robot, overrides: dict | None = None) -> tuple[JointPD, dic
     return JointPD(kp=kp, kd=kd), origin
 
 
-def _joint_types(spec: dict, joint_names) -> dict:
-    joints = spec.get("joints") or {}
-    return {j: (joints.get(j) or {}).get("type") for j in joint_names}
-
-
 def _check_gains(entry, error) -> None:
-    if not isinstance(entry, dict):
+    if not isinstance(entry, Mapping):
         raise error((), "expected a mapping {kp: N m/rad, kd: N m s/rad}")
     for key, value in entry.items():
         if key not in ("kp", "kd"):

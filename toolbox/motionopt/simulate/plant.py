@@ -472,11 +472,10 @@ def _disabled_pairs(robot, attach: _Attach) -> list[tuple[str, str]]:
     """SRDF <disable_collisions> link pairs, as pairs of MuJoCo body names (after fusion)."""
     import xml.etree.ElementTree as ET
 
-    srdf = _srdf_path(robot)
-    if srdf is None:
+    if robot.srdf is None:
         return []
     pairs = set()
-    for el in ET.parse(srdf).getroot().iter("disable_collisions"):
+    for el in ET.parse(robot.srdf).getroot().iter("disable_collisions"):
         names = []
         for link in (el.get("link1"), el.get("link2")):
             if not robot.model.existFrame(link):
@@ -486,21 +485,6 @@ def _disabled_pairs(robot, attach: _Attach) -> list[tuple[str, str]]:
         if len(names) == 2:
             pairs.add(tuple(sorted(names)))
     return sorted(pairs)
-
-
-def _srdf_path(robot) -> Path | None:
-    from ..yamlio import load_yaml
-
-    doc = load_yaml(Path(robot.source) / "robot.yaml", what="robot file").data or {}
-    spec = doc.get("srdf")
-    if not spec:
-        return None
-    from ..model.packaged import packaged_file
-
-    if isinstance(spec, dict) and "distribution" in spec:
-        return packaged_file(spec["distribution"], spec["file"])
-    file = spec["file"] if isinstance(spec, dict) else spec
-    return Path(robot.source) / file
 
 
 # ---- the plant -----------------------------------------------------------------------------

@@ -26,6 +26,7 @@ though the kick's support CoP still touches the sole edge for a moment). Gains: 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -56,7 +57,7 @@ def gains_from(entry, error) -> StabilizerGains:
     the UserError naming the field."""
     if entry is None:
         return DEFAULT_GAINS
-    if not isinstance(entry, dict):
+    if not isinstance(entry, Mapping):
         raise error((), f"expected a mapping of {', '.join(GAIN_NAMES)}")
     values = {}
     for key, value in entry.items():
@@ -70,16 +71,13 @@ def gains_from(entry, error) -> StabilizerGains:
 
 
 def stabilizer_gains(robot) -> StabilizerGains:
-    """The gains of robot.yaml `controller: stabilizer:` (DEFAULT_GAINS for those not given)."""
-    from pathlib import Path
-
-    from ..yamlio import load_yaml
+    """The gains of robot.yaml `controller: stabilizer:` (DEFAULT_GAINS for those not given), from
+    the section the loader kept on the RobotModel."""
     from .controller import STABILIZER_KEY
 
-    doc = load_yaml(Path(robot.source) / "robot.yaml", what="robot file")
-    section = (doc.data or {}).get("controller") or {}
-    entry = section.get(STABILIZER_KEY) if isinstance(section, dict) else None
-    return gains_from(entry, lambda sub, msg: doc.error(("controller", STABILIZER_KEY) + sub, msg))
+    section = robot.controller
+    return gains_from(section.get(STABILIZER_KEY),
+                      lambda sub, msg: section.error((STABILIZER_KEY,) + sub, msg))
 
 
 def com_shift(gains: StabilizerGains, error: np.ndarray, rate_error: np.ndarray) -> np.ndarray:
