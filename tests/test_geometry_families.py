@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motionopt.problem.terms import clearance_ramp, sole_corners
+from motionopt.problem.terms import clearance_ramp
 from motionopt.verify import PointNumeric, verify
 
 from dense_cases import (bumped_coefficients, dense_grid, frame_world, hand_made_solution,
@@ -41,7 +41,7 @@ def test_ground_clearance_dense_check_finds_the_lowest_corner():
     shortfall = []
     for si in s:
         R, p, _ = frame_world(problem, sol, si, "left_sole")
-        z = (sole_corners(sole) @ R.T + p)[:, 2]
+        z = (sole.corners() @ R.T + p)[:, 2]
         shortfall.append(max(0.0, float(np.max(clearance_ramp(si, [0.0, 1.0], 0.005, 0.2) - z))))
     assert shortfall[0] == shortfall[-1] == 0.0  # placed: nothing asked
     k = int(np.argmax(shortfall))

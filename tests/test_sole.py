@@ -12,7 +12,6 @@ import pytest
 from motionopt.dashboard.series import sole_corners_local
 from motionopt.model.robot import Sole
 from motionopt.problem.build import build_problem
-from motionopt.problem.terms import sole_corners
 from motionopt.simulate.metrics import sole_clearance
 from motionopt.verify import PointNumeric
 
@@ -32,8 +31,7 @@ def test_corners_lie_z_surf_below_the_contact_frame_in_named_order():
         "back_left": [-0.06, 0.05], "back_right": [-0.06, -0.04]}
 
 
-def test_terms_and_dashboard_take_the_same_corners():
-    assert np.array_equal(sole_corners(SOLE), SOLE.corners())
+def test_the_dashboard_takes_the_same_corners():
     polygon = sole_corners_local(SimpleNamespace(sole=SOLE))
     assert sorted(map(tuple, polygon)) == sorted(map(tuple, SOLE.corners()))
     x, y = polygon[:, 0], polygon[:, 1]

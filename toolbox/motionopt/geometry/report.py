@@ -52,8 +52,6 @@ def ground_clearance_report(robot, Q: np.ndarray, t: np.ndarray, swinging: dict)
     (None: the whole motion)."""
     import pinocchio as pin
 
-    from ..problem.terms import sole_corners
-
     if not swinging:
         return None
     data = robot.model.createData()
@@ -65,7 +63,7 @@ def ground_clearance_report(robot, Q: np.ndarray, t: np.ndarray, swinging: dict)
                 continue
             contact = robot.contacts[cname]
             M = data.oMf[contact.frame_id]
-            z = (sole_corners(contact.sole) @ M.rotation.T + M.translation)[:, 2]
+            z = (contact.sole.corners() @ M.rotation.T + M.translation)[:, 2]
             k = int(np.argmin(z))
             if z[k] < worst[0]:
                 worst = (float(z[k]), cname, contact.sole.CORNERS[k], float(tk))
@@ -78,7 +76,7 @@ def swinging_contacts(problem) -> dict:
     """contact -> (t_first, t_last) placement times [s] for the robot contacts the motion does
     not stand on (placements from the study's body_position constraints and the ground at start
     and end, as the ground_clearance family defines them)."""
-    from ..problem.terms import placement_instants, sole_corners
+    from ..problem.terms import placement_instants
 
     robot, setup = problem.robot, problem.setup
     if not robot.floating_base:
@@ -94,7 +92,7 @@ def swinging_contacts(problem) -> dict:
         for q in (problem.initial_q, problem.final_q):
             pin.framesForwardKinematics(robot.model, data, q)
             M = data.oMf[contact.frame_id]
-            heights.append(float(np.min((sole_corners(contact.sole) @ M.rotation.T + M.translation)[:, 2])))
+            heights.append(float(np.min((contact.sole.corners() @ M.rotation.T + M.translation)[:, 2])))
         placed = placement_instants(problem.config, contact.frame, heights[0] < 1e-3, heights[1] < 1e-3)
         out[cname] = (min(placed), max(placed)) if placed else None
     return out

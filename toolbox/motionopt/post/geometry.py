@@ -35,12 +35,10 @@ def _configurations(reference, robot, support, t):
 def _standing(robot, contact, q_full) -> bool:
     import pinocchio as pin
 
-    from ..problem.terms import sole_corners
-
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q_full)
     M = data.oMf[contact.frame_id]
-    return bool(np.all(np.abs((sole_corners(contact.sole) @ M.rotation.T + M.translation)[:, 2]) < STANDING))
+    return bool(np.all(np.abs((contact.sole.corners() @ M.rotation.T + M.translation)[:, 2]) < STANDING))
 
 
 def geometry_check(reference, robot, support, others, rate: float = RATE) -> dict:

@@ -433,11 +433,6 @@ def _self_collision(spec, ctx, path, terms):
                            "the first iterate (pairs join when the dense check finds them close)")
 
 
-def sole_corners(sole: Sole) -> np.ndarray:
-    """(4, 3) corners of a sole rectangle in its contact frame (`Sole.corners`, `Sole.CORNERS` order)."""
-    return sole.corners()
-
-
 def placement_instants(config: dict, frame: str, on_ground_start: bool, on_ground_end: bool) -> list:
     """Instants (fractions of T) where a contact frame is placed: the `at` of the study's
     body_position constraints on that frame, plus the start / end where it stands on the ground."""
@@ -496,7 +491,7 @@ def _ground_clearance(spec, ctx, path, terms):
                              "ground throughout): ground_clearance is for swinging contacts")
         contact = robot.contacts[cname]
         fid = contact.frame_id
-        corners = sole_corners(contact.sole)
+        corners = contact.sole.corners()
         heights = [ctx.reference_frame_placement(fid, w).act(c)[2] for w in ("initial", "final")
                    for c in corners]
         placed = placement_instants(ctx.config, contact.frame, min(heights[:4]) < 1e-3,
