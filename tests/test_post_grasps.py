@@ -13,14 +13,19 @@ from motionopt.post.physics import full_state
 HANDS = ["gripper_left_base_link", "gripper_right_base_link"]
 
 
+def _holding_the_box(base, q_full):
+    """(robot, meta) of `numeric.with_object`: Talos holding an 8 kg box between its hands at q_full."""
+    data = base.new_data()
+    pin.framesForwardKinematics(base.model, data, q_full)
+    mid = 0.5 * (data.oMf[base.frame_id(HANDS[0])].translation + data.oMf[base.frame_id(HANDS[1])].translation)
+    return numeric.with_object(base, HANDS, 8.0, 0.12 * np.eye(3), pin.SE3(np.eye(3), mid), q_full)
+
+
 @pytest.fixture(scope="module")
 def case():
     base = load_robot("talos")
     q_full = base.postures["half_sitting"]
-    data = base.new_data()
-    pin.framesForwardKinematics(base.model, data, q_full)
-    mid = 0.5 * (data.oMf[base.frame_id(HANDS[0])].translation + data.oMf[base.frame_id(HANDS[1])].translation)
-    robot, _ = numeric.with_object(base, HANDS, 8.0, 0.12 * np.eye(3), pin.SE3(np.eye(3), mid), q_full)
+    robot, _ = _holding_the_box(base, q_full)
     qj = q_full[robot.q_index]
     fid = robot.contacts["right_foot"].frame_id
     data = robot.new_data()  # the object's frames: a workspace of the robot carrying it
@@ -137,11 +142,7 @@ def test_the_object_from_the_reference_meta_is_the_optimized_one():
     import json
 
     base = load_robot("talos")
-    q_full = base.postures["half_sitting"]
-    data = base.new_data()
-    pin.framesForwardKinematics(base.model, data, q_full)
-    mid = 0.5 * (data.oMf[base.frame_id(HANDS[0])].translation + data.oMf[base.frame_id(HANDS[1])].translation)
-    robot, meta = numeric.with_object(base, HANDS, 8.0, 0.12 * np.eye(3), pin.SE3(np.eye(3), mid), q_full)
+    robot, meta = _holding_the_box(base, base.postures["half_sitting"])
     again = numeric.with_object_meta(base, json.loads(json.dumps(meta)))
     a, b = robot.model, again.model
     assert [f.name for f in a.frames] == [f.name for f in b.frames]
