@@ -94,14 +94,19 @@ def test_help_does_not_import_rerun_or_matplotlib():
     assert out.stdout.strip() == "[]", out.stderr
 
 
-def test_dashboard_web_prints_a_url_and_stays_up_until_ctrl_c(runs, tmp_path):
+@pytest.mark.parametrize("sigint", ["default", "ignored"])
+def test_dashboard_web_prints_a_url_and_stays_up_until_ctrl_c(runs, tmp_path, sigint):
     """`motionopt dashboard --web` as a user runs it: the URL on stdout opens the viewer; SIGINT
-    (Ctrl-C) ends the command with 130 and takes the server down with it."""
+    (Ctrl-C) ends the command with 130 and takes the server down with it, also when the command
+    inherited SIGINT ignored (started in the background of a script: it served forever before)."""
     import os
     import signal
     import socket
     import time
     from urllib.request import urlopen
+
+    def ignore_sigint():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     def free_port():
         with socket.socket() as s:
@@ -111,7 +116,8 @@ def test_dashboard_web_prints_a_url_and_stays_up_until_ctrl_c(runs, tmp_path):
     grpc_port, web_port = free_port(), free_port()
     proc = subprocess.Popen([sys.executable, "-m", "motionopt", "dashboard", str(runs[0]), "--web", "--bind",
                              f"127.0.0.1:{grpc_port}", "--web-port", str(web_port), "--no-robot-3d"],
-                            stdout=subprocess.PIPE, stderr=(tmp_path / "stderr").open("w"), text=True)
+                            stdout=subprocess.PIPE, stderr=(tmp_path / "stderr").open("w"), text=True,
+                            preexec_fn=ignore_sigint if sigint == "ignored" else None)
     try:
         url = wait_for_line(proc, r"open in a browser: (\S+)", LONG_WAIT)
         assert url.startswith(f"http://127.0.0.1:{web_port}/?url=")

@@ -412,7 +412,10 @@ def serve_dashboard(cases, robot, bind: str | None = None, summaries=None, *,
     def _stop(signum, frame):  # SIGTERM ends the server like Ctrl-C does
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, _stop) if wait else None
+    # SIGINT too: a process started in the background of a script inherits SIGINT ignored, and
+    # Python then never raises KeyboardInterrupt, so "until Ctrl-C" would be forever
+    stops = (signal.SIGTERM, signal.SIGINT) if wait else ()
+    previous = {sig: signal.signal(sig, _stop) for sig in stops}
     try:
         _wait_for_port(host, port, proc)
         if web_port is not None:
@@ -438,8 +441,8 @@ def serve_dashboard(cases, robot, bind: str | None = None, summaries=None, *,
         stop_server(proc)
         raise
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return proc, url
 
 
