@@ -126,7 +126,11 @@ def make_groups(problem: MotionProblem, s_int: np.ndarray, s_con: np.ndarray,
     for s in instants:
         point(s)["inst"] = float(s)
     per_point = [b.name for b in terms.blocks if b.at is None]
-    for name, pts in (extra_points or {}).items():
+    extra_points = dict(extra_points or {})
+    for b in terms.blocks:  # a block's own fixed grid (`Block.points`), beside refinement points
+        if b.points and b.at is None:
+            extra_points[b.name] = np.union1d(np.asarray(extra_points.get(b.name, []), float), b.points)
+    for name, pts in extra_points.items():
         if name not in per_point:
             raise ValueError(f"refinement points for '{name}': not a constraint term evaluated at "
                              f"every constraint point (those are: {', '.join(per_point) or 'none'})")

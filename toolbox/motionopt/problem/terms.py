@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import FieldError
 from ..model.robot import Sole
+from ..study.schema import GRID_FACTOR
 
 INF = np.inf
 
@@ -56,7 +57,9 @@ class Block:
     the previous iterate); the expression is then `expr(point, params)`, the constants enter the
     per-point Functions as inputs, so new values never recompile. `separate`: kinematic rows (no
     torques or wrenches) in per-point Functions of their own, so a block whose content changes
-    between solves (`key`: a digest of that content) recompiles only those."""
+    between solves (`key`: a digest of that content) recompiles only those. `points`: a finer
+    fixed grid (s values) the rows also hold on, so dips between the constraint points need no
+    refinement round (`fine_grid`)."""
 
     name: str
     family: str
@@ -71,6 +74,7 @@ class Block:
     separate: bool = False
     key: str = ""
     curvature: bool = True   # separate blocks: their rows' second derivatives in the Hessian
+    points: tuple[float, ...] = ()  # per-point blocks: fixed points (s) where they also hold
 
 @dataclass(frozen=True)
 class CoefficientBounds:
@@ -333,6 +337,20 @@ def _body_position(spec, ctx, path, terms):
                               at=_instants(spec, path), labels=tuple(axes)))
 
 
+def fine_grid(n_con: int, factor: int) -> tuple:
+    """The fixed points where kinematic rows also hold: `factor` times as many intervals as the
+    constraint grid of n_con points (factor 1: none beyond it)."""
+    if factor <= 1 or n_con < 2:
+        return ()
+    return tuple(float(s) for s in np.linspace(0.0, 1.0, factor * (n_con - 1) + 1))
+
+
+def _fine_points(spec, ctx) -> tuple:
+    """A kinematic term's fixed fine grid: its `grid_factor` (default 3) on the study's grid."""
+    n_con = int((ctx.config.get("discretization") or {}).get("constraint_points", 0) or 0)
+    return fine_grid(n_con, int(spec.get("grid_factor", GRID_FACTOR)))
+
+
 @constraint("half_plane")
 def _half_plane(spec, ctx, path, terms):
     """n . p_frame <= n . point at all points (self-collision clearance, paper section 3.3)."""
@@ -351,7 +369,8 @@ def _half_plane(spec, ctx, path, terms):
             local = ca.mtimes(R.T, pt.frame_placement(fid)[1] - p)
             return ca.dot(ca.DM(n), local - ca.DM(point))
     terms.blocks.append(Block(_name(spec), "half_plane", expr, np.array([-INF]), np.array([0.0]),
-                              np.array([0.01])))
+                              np.array([0.01]), separate=True, points=_fine_points(spec, ctx),
+                              key=f"{rel}|{spec['frame']}|{n.tolist()}|{point.tolist()}"))
 
 
 @constraint("body_velocity")
@@ -512,7 +531,9 @@ def _ground_clearance(spec, ctx, path, terms):
                                   labels=Sole.CORNERS,
                                   n_params=1,
                                   params=lambda s, placed=placed: np.array(
-                                      [clearance_ramp(s, placed, margin, ramp)])))
+                                      [clearance_ramp(s, placed, margin, ramp)]),
+                                  separate=True, points=_fine_points(spec, ctx),
+                                  key=f"{cname}|{margin:.9g}|{ramp:.9g}"))
 
 
 @constraint("rest_contacts")

@@ -61,6 +61,10 @@ Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Positive = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)]
 Fraction = Annotated[float, Field(strict=True, ge=0, le=1)]
+# kinematic rows (ground clearance, half planes) also hold on a fixed grid this many times finer
+# than the constraint points (1: the constraint points only): between-point dips need no round
+GRID_FACTOR = 3
+GridFactor = Annotated[int, Field(strict=True, ge=1, le=10)]
 Int = Annotated[int, Field(strict=True)]
 Bool = Annotated[bool, Field(strict=True)]
 Name = Annotated[str, Field(strict=True, min_length=1)]
@@ -445,6 +449,7 @@ class HalfPlaneConstraint(Constraint):
     normal: Direction
     point: Vec3
     relative_to: Name = "world"
+    grid_factor: GridFactor = GRID_FACTOR
 
 
 class BodyVelocityConstraint(Constraint):
@@ -493,6 +498,7 @@ class GroundClearanceConstraint(Constraint):
     contacts: Optional[tuple[Name, ...]] = None   # default: the robot's contacts not in motion.contacts
     margin: Clearance = 0.005          # m above the ground
     ramp: Fraction = 0.2               # fraction of T over which the margin grows (cubically) from a placement
+    grid_factor: GridFactor = GRID_FACTOR
 
     @model_validator(mode="after")
     def _check(self):
