@@ -121,3 +121,64 @@ def test_closed_chain_curvature_is_exact():
     gq = np.array(grad_open(np.array(closed(z)).ravel(), P[2:], L)).ravel()
     ik = np.triu(np.array(ca.densify(hess_q(z, gq))))
     assert np.max(np.abs(ik)) > 1e-3 * np.max(np.abs(want))
+
+
+def _plane_like_rows(pt, pp, aux):
+    """Rows bilinear in a point's own variables and the kinematics (as separating planes are)."""
+    fid = pt.robot.model.getFrameId("forearm")
+    p = pt.frame_placement(fid)[1]
+    return ca.vertcat(ca.dot(aux[0:3], p) - aux[3], ca.sumsqr(aux[0:3]), aux[3] * pt.q[0] * pt.q[-1])
+
+
+def _aux_start(solution, s_values):
+    return np.array([[0.3 + s, -0.2, 0.5 - s, 0.1 * s] for s in s_values])
+
+
+@pytest.fixture(scope="module")
+def aux_problem():
+    base = build_problem(study_config("mini_kick"))
+    block = Block(name="planes", family="test", expr=_plane_like_rows, lb=np.array([0.0, -np.inf, -1.0]),
+                  ub=np.array([np.inf, 1.0, 1.0]), limit=np.ones(3), labels=("gap", "unit", "mix"),
+                  separate=True, key="planes:1", n_aux=4, aux_lb=-np.ones(4), aux_ub=np.ones(4),
+                  aux_init=_aux_start)
+    terms = dataclasses.replace(base.terms, blocks=list(base.terms.blocks) + [block])
+    return dataclasses.replace(base, terms=terms)
+
+
+@pytest.mark.parametrize("refined", [False, True])
+def test_own_variables_of_a_separate_block_have_exact_derivatives(aux_problem, refined):
+    """A block with per-point variables of its own (`Block.n_aux`): x grows by 4 per point of the
+    block, and the transcription's gradient, Jacobian and exact Hessian (cross terms between the
+    own variables and the spline coefficients included) equal casadi's AD of the NLP graph."""
+    extra = {"planes": [0.041, 0.333]} if refined else None
+    tr = Transcription(aux_problem, np.linspace(0, 1, 13), hessian="exact", cache={}, extra_points=extra)
+    n_points = 13 + (2 if refined else 0)
+    assert tr.n_x == aux_problem.layout.n_x + 4 * n_points == len(tr.aux_keys())+ aux_problem.layout.n_x
+    x, p = perturbed_guess(aux_problem, 0)
+    x = tr.full_x(x) + 0.05 * np.random.default_rng(3).normal(size=tr.n_x)
+    assert_first_derivatives_match_ad(tr, x, p)
+    lg = np.random.default_rng(2).normal(size=tr.g.numel())
+    H1, H0 = hessians(tr, x, p, 0.7, lg)
+    assert np.max(np.abs(H1 - H0)) <= 1e-11 * np.max(np.abs(H0))
+    assert np.any(H0[: aux_problem.layout.n_x, aux_problem.layout.n_x:] != 0)  # cross terms exist
+
+
+def test_own_variables_start_from_the_block_and_carry_over_by_point(aux_problem):
+    """Start values come from `aux_init` at each point; a transcription with refinement points
+    keeps the values of the points both have (by key) and starts the new ones from aux_init."""
+    base = Transcription(aux_problem, np.linspace(0, 1, 13), cache={})
+    x, _ = perturbed_guess(aux_problem, 0)
+    x0 = base.full_x(x)
+    n = aux_problem.layout.n_x
+    own = x0[n:].reshape(-1, 4)
+    s = np.array([k[1] for k in base.aux_keys()[::4]])
+    assert np.allclose(own, _aux_start(None, s))
+    moved = x0.copy()
+    moved[n:] += 0.25
+    refined = Transcription(aux_problem, np.linspace(0, 1, 13), cache={}, extra_points={"planes": [0.5 + 1 / 48]})
+    x1 = refined.full_x(moved, base.aux_keys())
+    by_key = dict(zip(refined.aux_keys(), x1[n:]))
+    for key, value in zip(base.aux_keys(), moved[n:]):
+        assert by_key[key] == value
+    assert by_key[("planes", round(0.5 + 1 / 48, 9), 0)] == pytest.approx(0.3 + 0.5 + 1 / 48)
+    assert np.array_equal(x1[:n], moved[:n])

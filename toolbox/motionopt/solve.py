@@ -45,6 +45,7 @@ class SolveOutcome:
     lam_x: np.ndarray | None = None           # bound multipliers (for warm starts)
     g_keys: list | None = None                # Transcription.row_keys() of lam_g's rows
     extra_points: dict | None = None          # refinement points per term the solve used
+    aux_keys: list | None = None              # Transcription.aux_keys() of x's own variables
     error: str | None = None                  # why a failed solve failed, one line
 
     @property
@@ -183,7 +184,8 @@ IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mumps_mem_percent": 10}
 def _warm_multipliers(tr: Transcription, warm: SolveOutcome, keys: list) -> tuple[np.ndarray, np.ndarray]:
     """(lam_x0, lam_g0) from a previous outcome of the same problem: rows with the same key
     (`keys`: tr.row_keys()) keep their multiplier, new rows (added constraint points) start at 0."""
-    lam_x = np.zeros(tr.layout.n_x) if warm.lam_x is None else np.asarray(warm.lam_x, float)
+    lam_x = (np.zeros(tr.n_x) if warm.lam_x is None
+             else tr.full_lam_x(warm.lam_x, warm.aux_keys))
     old = dict(zip(warm.g_keys or [], warm.lam_g))
     return lam_x, np.array([old.get(k, 0.0) for k in keys])
 
@@ -241,7 +243,7 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     nlp_opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "calc_lam_p": False}
     nlp_opts.update(tr.solver_functions(hessian=ipopt.get("hessian_approximation") != "limited-memory"))
     if progress is not None:
-        cb = _Progress(tr.layout.n_x, tr.g.numel(), tr.lbg, tr.ubg, progress, label=label)
+        cb = _Progress(tr.n_x, tr.g.numel(), tr.lbg, tr.ubg, progress, label=label)
         nlp_opts["iteration_callback"] = cb
     try:
         solver = ca.nlpsol("motion", "ipopt", tr.nlp(), nlp_opts)
@@ -254,9 +256,12 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
                         "option; solver.print_level: 5 prints which, in point.log)") from None
     build = time.perf_counter() - t0
     x0_given = x0
+    own_keys = warm.aux_keys if warm is not None else None  # x0's own variables, when warm's
     if x0 is None:
         x0 = default_guess(problem) if warm is None else warm.x
-    x0 = np.clip(np.asarray(x0, float), tr.lbx, tr.ubx)
+    elif warm is not None and x0 is not warm.x:
+        own_keys = None
+    x0 = np.clip(tr.full_x(x0, own_keys), tr.lbx, tr.ubx)
     friction = 1.0 if problem.setup.friction else 0.0
     p = [problem.setup.c_r if c_r is None else c_r, friction]
     args = {"x0": x0, "p": p, "lbx": tr.lbx, "ubx": tr.ubx, "lbg": tr.lbg, "ubg": tr.ubg}
@@ -266,7 +271,7 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         start = ("warm from the previous solve" if warm is not None
                  else "from the default guess" if x0_given is None else "from the given start")
         announce(progress, "solve" + (f" {label.strip()}" if label.strip() else ""),
-                 f"IPOPT on {tr.layout.n_x} variables and {tr.g.numel()} constraints, {start}")
+                 f"IPOPT on {tr.n_x} variables and {tr.g.numel()} constraints, {start}")
     t1 = time.perf_counter()
     res = solver(**args)
     elapsed = time.perf_counter() - t1
@@ -289,4 +294,5 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
         solution=solution_from_x(problem, x, tr.s_con), timing=timing, max_violation_points=viol,
         lam_x=np.array(res["lam_x"]).ravel(), g_keys=keys,
         extra_points={k: v.copy() for k, v in tr.extra_points.items()},
+        aux_keys=tr.aux_keys(),
         error=failure_message(solver_status, ipopt))

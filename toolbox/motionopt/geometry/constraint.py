@@ -108,18 +108,19 @@ def _root_placement(pt, fid):
 _SOFT_SUPPORT: dict = {}
 
 
-def soft_support(cm: CollisionModel, b: int, beta: float) -> ca.Function:
+def soft_support(cm: CollisionModel, b: int, beta: float, hull: bool = False) -> ca.Function:
     """c -> soft minimum of c . v over body b's support subset (its frame), as a Function of its
     own that the rows call (never inlined): their derivatives go through its 3 inputs, so a
     row's Hessian costs the kinematics plus one 3x3 block, not 64 vertices times the joints
     (benchmarks/collision_rows.py: 4 kick pairs' rows, Jacobian and Hessian in 30k
     instructions, against 99k inlined)."""
-    key = (cm.robot, b, float(beta), cm.bodies[b].support_set.tobytes())
+    vertices = cm.bodies[b].vertices if hull else cm.bodies[b].support_set
+    key = (cm.robot, b, float(beta), vertices.tobytes())
     if key not in _SOFT_SUPPORT:
         from ..cache import content_hash
 
         c = ca.SX.sym("c", 3)
-        x = ca.mtimes(ca.DM(cm.bodies[b].support_set), c)
+        x = ca.mtimes(ca.DM(vertices), c)
         m = ca.mmin(x)
         value = m - ca.log(ca.sum1(ca.exp(-beta * (x - m)))) / beta
         name = f"mo_support_{b}_{content_hash(*map(str, key[:3]), key[3], length=8)}"
@@ -243,6 +244,13 @@ class _Context:
         self.initial_q, self.final_q = problem.initial_q, problem.final_q
 
 
+class _ConfigContext:
+    """What `_fine_points` reads from a build context."""
+
+    def __init__(self, problem):
+        self.config = problem.config
+
+
 def _collision_specs(problem) -> list:
     return [(k, c) for k, c in enumerate(problem.config.get("constraints") or [])
             if c.get("type") == "self_collision" and c.get("enabled", True)]
@@ -254,6 +262,8 @@ def _rebuilt(problem, linearization_for, forced=()):
     names); pairs already active stay (rows never disappear between solves)."""
     import dataclasses
 
+    from .planes import block_pairs, plane_block
+
     specs = _collision_specs(problem)
     if not specs:
         return problem
@@ -262,9 +272,18 @@ def _rebuilt(problem, linearization_for, forced=()):
     for k, spec in specs:
         name = spec.get("name") or "self_collision"
         old = [i for i, b in enumerate(blocks) if b.name == name]
-        keep = tuple(blocks[old[0]].labels) if old else ()
-        lin = linearization_for(blocks[old[0]] if old else None, ctx)
-        new = collision_block(spec, ctx, ("constraints", k), lin, tuple(forced) + keep)
+        if spec.get("rows", "planes") == "planes":  # nothing to relinearize: only new pairs
+            keep = tuple(block_pairs(blocks[old[0]])) if old else ()
+            if old and not set(forced) - set(keep):
+                continue
+            from ..problem.terms import _fine_points
+
+            new = plane_block(spec, ctx, tuple(forced) + keep,
+                              points=_fine_points(spec, _ConfigContext(problem), 1))
+        else:
+            keep = tuple(blocks[old[0]].labels) if old else ()
+            lin = linearization_for(blocks[old[0]] if old else None, ctx)
+            new = collision_block(spec, ctx, ("constraints", k), lin, tuple(forced) + keep)
         if old:
             if new is None:
                 blocks.pop(old[0])
@@ -305,9 +324,13 @@ def run_through(problem, sol) -> list:
     cm = collision_model(problem.robot)
     if cm is None:
         return []
+    from .planes import block_pairs
+
+    names = {cm.pair_name(p): p for p in cm.pairs}
     constrained = set()
     for b in problem.terms.blocks:
-        constrained |= set(getattr(b.params, "active", ()) if b.family == "self_collision" else ())
+        if b.family == "self_collision":
+            constrained |= {names[n] for n in block_pairs(b) if n in names}
     near = solution_linearization(problem, sol).min_distances(cm)
     inside = {p: d for p, d in near.items() if d < -DEEP and p not in constrained}
     if not any(d < -THROUGH for d in inside.values()):
@@ -334,7 +357,9 @@ def dense_check(problem, block, configurations, s_values, tol: float, s_con=()):
     cm = collision_model(problem.robot)
     margin = float(block.lb[0]) if len(block.lb) else 0.0
     limit = float(block.limit[0]) if len(block.limit) else 0.01
-    active = set(block.labels)
+    from .planes import block_pairs
+
+    active = block_pairs(block)
     out = DenseCollision()
     at_points = []  # (s, violated by an active pair)
     for q, s in zip(configurations, s_values):

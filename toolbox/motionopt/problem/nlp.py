@@ -67,6 +67,11 @@ class Group:
         """Per-point constants of the group's blocks (`Block.params`), after (c_r, friction)."""
         return sum(b.n_params for b in self.blocks)
 
+    @property
+    def n_aux(self) -> int:
+        """Per-point decision variables of the group's own (separate blocks only)."""
+        return sum(b.n_aux for b in self.blocks) if self.separate else 0
+
     def params(self) -> np.ndarray:
         """(n_params, N) the blocks' per-point constants at the group's points."""
         cols = [np.concatenate([np.asarray(b.params(float(s)), float).ravel()
@@ -178,9 +183,10 @@ def _with_rows(g: Group) -> Group:
     return g
 
 
-def _point_outputs(problem: MotionProblem, pt: PointSymbols, group: Group, w, pp):
+def _point_outputs(problem: MotionProblem, pt: PointSymbols, group: Group, w, pp, aux=None):
     """(objective contribution, constraint rows) at one point, as SX; `pp`: the group's per-point
-    constants (each block with `n_params` reads its slice)."""
+    constants (each block with `n_params` reads its slice); `aux`: a separate block's own
+    per-point variables (`Block.n_aux`)."""
     terms = problem.terms
     obj = ca.SX(0)
     if not group.separate:
@@ -191,7 +197,10 @@ def _point_outputs(problem: MotionProblem, pt: PointSymbols, group: Group, w, pp
         obj = obj + e.weight * e.expr(pt)
     rows, off = [], 0
     for b in group.blocks:
-        if b.n_params:
+        if b.n_aux:
+            rows.append(ca.vec(b.expr(pt, pp[off:off + b.n_params], aux)))
+            off += b.n_params
+        elif b.n_params:
             rows.append(ca.vec(b.expr(pt, pp[off:off + b.n_params])))
             off += b.n_params
         else:
@@ -473,14 +482,16 @@ class Transcription:
         pt = self._point_symbols(True)
         w = ca.SX.sym("w")
         pp = ca.SX.sym("pp", grp.n_params)
-        obj, g = _point_outputs(self.problem, pt, grp, w, pp)
+        aux = ca.SX.sym("aux", grp.n_aux)
+        obj, g = _point_outputs(self.problem, pt, grp, w, pp, aux)
         lam = ca.SX.sym("lam", g.numel())
         sigma = ca.SX.sym("sigma")
         lag = sigma * obj + (ca.dot(lam, g) if g.numel() else 0)
-        H = ca.hessian(lag, ca.vertcat(pt.z, pt.y))[0]
+        # separate groups build their own derivatives (`_separate_functions`)
+        H = None if grp.separate else ca.hessian(lag, ca.vertcat(pt.z, pt.y))[0]
         # the Functions' p input: (c_r, friction scale) then the blocks' per-point constants
         return {"pt": pt, "w": w, "obj": obj, "g": g, "lam": lam, "sigma": sigma, "lag": lag, "H": H,
-                "p": ca.vertcat(pt.p, pp)}
+                "p": ca.vertcat(pt.p, pp), "aux": aux}
 
     def _group_functions(self, grp: Group, todo, loads):
         """Per group (names mo_<tag>...), derivatives in (z, y) only, y free (the dynamics'
@@ -529,10 +540,11 @@ class Transcription:
             return None
         pt = PointSymbols(dataclasses.replace(setup, closed_legs=(), closed_arms=()))
         pp = ca.SX.sym("pp", grp.n_params)
-        _, g = _point_outputs(self.problem, pt, grp, ca.SX(0), pp)
+        aux = ca.SX.sym("aux", grp.n_aux)
+        _, g = _point_outputs(self.problem, pt, grp, ca.SX(0), pp, aux)
         if ca.depends_on(g, ca.vertcat(pt.q_s, pt.q_ss, pt.T)):
             return None  # rows on more than the joint positions: no open form
-        return pt.q, pp, g
+        return ca.vertcat(pt.q, aux), pp, g
 
     @staticmethod
     def _separate_functions(tag, o, grp: Group, open_rows=None) -> list:
@@ -540,15 +552,17 @@ class Transcription:
         in z-space (the NLP maps them to x with the constant point map z = A x + b, so their
         code stays small): mo_<tag> (z, p) -> g, mo_<tag>_jac (z, p) -> (g, d g / d z) and
         mo_<tag>_hess (z, p, lam) -> triu of the rows' curvature (an empty matrix when the block's
-        `curvature` is off). With closed chains (`open_rows`: the rows as g(q_open)), the
+        `curvature` is off). A block with variables of its own (`Block.n_aux`) has them after z in
+        its z input (the point map takes them from x). With closed chains (`open_rows`: the rows as g(q_open)), the
         curvature is Jc^T Hess_q(lam . g) Jc + Hess_z(v . q(z)) at v = grad_q(lam . g), Jc = d q
         / d z: the rows' curvature in the joints, then the inverse kinematics' own curvature once
         per point, not once per row (differentiating every row through the legs' and arms'
         inverse kinematics twice made the code ~6x larger). Leaving the second term out (as
         before) stalled the Talos lift: an inexact Hessian, IPOPT regularized every step and
         crept (400 iterations unconverged; exact: 59)."""
-        pt, g, p, lam = o["pt"], o["g"], o["p"], o["lam"]
-        z = pt.z
+        pt, g, p, lam, aux = o["pt"], o["g"], o["p"], o["lam"], o["aux"]
+        z = ca.vertcat(pt.z, aux)
+        n_aux = aux.numel()
         curvature = grp.blocks[0].curvature
         if ca.depends_on(g, pt.y):
             raise ValueError(f"separate block '{tag}' depends on the dynamics outputs")
@@ -557,16 +571,18 @@ class Transcription:
             H = ca.SX(z.numel(), z.numel())
         elif open_rows is None:
             H = ca.triu(ca.hessian(ca.dot(lam, g), z)[0])
-        else:
+        else:  # open_rows' variables: the open chains' joints, then the block's own variables
             q_open, pp_open, g_open = open_rows
             lag_open = ca.dot(lam, g_open)
             h_open = ca.Function("h_open", [q_open, pp_open, lam],
                                  [ca.hessian(lag_open, q_open)[0], ca.gradient(lag_open, q_open)])
-            Hq, v = h_open(pt.q, p[2:], lam)
-            vs = ca.SX.sym("v", pt.q.numel())
-            ik_curv = ca.Function("ik_curv", [z, vs], [ca.hessian(ca.dot(vs, pt.q), z)[0]])
-            Jc = ca.jacobian(pt.q, z)
-            H = ca.triu(ca.mtimes(Jc.T, ca.mtimes(Hq, Jc)) + ik_curv(z, v))
+            Hq, v = h_open(ca.vertcat(pt.q, aux), p[2:], lam)
+            n_q = pt.q.numel()
+            vs = ca.SX.sym("v", n_q)
+            ik_curv = ca.Function("ik_curv", [pt.z, vs], [ca.hessian(ca.dot(vs, pt.q), pt.z)[0]])
+            Jc = ca.diagcat(ca.jacobian(pt.q, pt.z), ca.SX.eye(n_aux)) if n_aux else ca.jacobian(pt.q, pt.z)
+            H = ca.mtimes(Jc.T, ca.mtimes(Hq, Jc))
+            H = ca.triu(H + ca.diagcat(ik_curv(pt.z, v[:n_q]), ca.SX(n_aux, n_aux)))
         return [f, f.jacobian(),  # jac_<tag>: casadi's MX AD through the compiled code uses it
                 ca.Function(tag + "_jac", [z, p], [g, ca.jacobian(g, z)], ["z", "p"], ["g", "jac"],
                             {"cse": True}),
@@ -668,8 +684,10 @@ class Transcription:
         return self.cache["curv_sparsity"]
 
     # ---- linear maps -------------------------------------------------------------------------
-    def point_map(self, s: np.ndarray):
-        """Sparse A (n_z*N, n_x) and b with z_k stacked: z = A x + b (z_k contiguous)."""
+    def point_map(self, s: np.ndarray, aux: tuple[int, int] = (0, 0)):
+        """Sparse A (n_z*N, n_x) and b with z_k stacked: z = A x + b (z_k contiguous). `aux`:
+        (first x index, count per point) of a separate block's own variables, appended to each
+        z_k (n_z then counts them)."""
         lay, prob = self.layout, self.problem
         n, N = lay.n_joints, len(s)
         B = [prob.spline.basis(s, d) for d in range(3)]
@@ -704,7 +722,18 @@ class Transcription:
                 vals.append(1.0)
             else:
                 b[base + n_z - 1] = prob.duration
-        return _sparse_sum(rows, cols, vals, (n_z * N, lay.n_x)), ca.DM(b), n_z
+        start, n_aux = aux
+        if n_aux:  # z_k grows by the point's own variables: re-index its rows
+            rows = np.asarray(rows, int)
+            k, r = np.divmod(rows, n_z)
+            rows = list(k * (n_z + n_aux) + r) + [k_ * (n_z + n_aux) + n_z + i
+                                                  for k_ in range(N) for i in range(n_aux)]
+            cols = list(cols) + [start + k_ * n_aux + i for k_ in range(N) for i in range(n_aux)]
+            vals = list(vals) + [1.0] * (N * n_aux)
+            b = np.concatenate([np.concatenate([b[k_ * n_z:(k_ + 1) * n_z], np.zeros(n_aux)])
+                                for k_ in range(N)])
+            n_z += n_aux
+        return _sparse_sum(rows, cols, vals, (n_z * N, self.n_x)), ca.DM(b), n_z
 
     def local_basis(self, s: np.ndarray):
         """(starts (N,), basis (3 (degree+1), N)): per point the first index of its degree+1
@@ -753,7 +782,7 @@ class Transcription:
             keep = np.flatnonzero(idx >= 0)
             rows.extend(k * L + keep)
             cols.extend(idx[keep])
-        return _sparse_sum(rows, cols, np.ones(len(rows)), (len(starts) * L, self.layout.n_x))
+        return _sparse_sum(rows, cols, np.ones(len(rows)), (len(starts) * L, self.n_x))
 
     def _mapped(self, fun, N: int, heavy: bool = True):
         """fun.map over N points; in threads for the heavy per-point Functions (Jacobian and
@@ -765,7 +794,8 @@ class Transcription:
     # ---- NLP ---------------------------------------------------------------------------------
     def _build(self):
         lay, prob = self.layout, self.problem
-        x = ca.MX.sym("x", lay.n_x)
+        self._allocate_aux()
+        x = ca.MX.sym("x", self.n_x)
         p = ca.MX.sym("p", 2)
         T = x[lay.time_index] if lay.free_time else prob.duration
         dyn = self._fn("dyn")["mo_dyn"]
@@ -773,7 +803,11 @@ class Transcription:
         g_parts, lbg, ubg = [], [], []
         self.g_index = []  # (label, group or None, slice)
         # coefficient-level linear constraints (convex hull of the derivative spline)
-        lbx, ubx = np.full(lay.n_x, -np.inf), np.full(lay.n_x, np.inf)
+        lbx, ubx = np.full(self.n_x, -np.inf), np.full(self.n_x, np.inf)
+        for grp, block, start in self.aux_slots:
+            N = len(grp.s)
+            lbx[start:start + N * block.n_aux] = np.tile(block.aux_lb, N)
+            ubx[start:start + N * block.n_aux] = np.tile(block.aux_ub, N)
         for cb in prob.terms.coefficient_bounds:
             if cb.order == 0:
                 for col in range(lay.n_joint_vars):
@@ -801,7 +835,7 @@ class Transcription:
         self.maps = []
         for grp in self.groups:
             N = len(grp.s)
-            A, b, n_z = self.point_map(grp.s)
+            A, b, n_z = self.point_map(grp.s, self._aux_of.get(id(grp), (0, 0)))
             Z = ca.reshape(ca.mtimes(A, x) + b, n_z, N)
             outer = self._fn("group", *grp.signature)["mo_" + _tag(grp)]
             if grp.separate:
@@ -828,6 +862,54 @@ class Transcription:
         self.ubg = np.concatenate(ubg) if ubg else np.zeros(0)
         self.lbx, self.ubx = lbx, ubx
 
+    def _allocate_aux(self):
+        """x indices of the separate blocks' own per-point variables, after the layout's
+        (`aux_slots`: (group, block, first index); `n_x` counts them)."""
+        self.aux_slots, self._aux_of = [], {}
+        n = self.layout.n_x
+        for grp in self.groups:
+            if grp.n_aux:
+                self.aux_slots.append((grp, grp.blocks[0], n))
+                self._aux_of[id(grp)] = (n, grp.n_aux)
+                n += grp.n_aux * len(grp.s)
+        self.n_x = n
+
+    def aux_keys(self) -> list:
+        """One key per variable after the layout's: (block name, s, index), so a variable at the
+        same point of another transcription (refinement points added) starts where it ended."""
+        return [(block.name, round(float(s), 9), name) for grp, block, _ in self.aux_slots
+                for s in grp.s for name in (block.aux_names or range(block.n_aux))]
+
+    def full_x(self, x, keys=None) -> np.ndarray:
+        """x with this transcription's own variables: the layout's part of x, then the values of
+        x's own variables with the same key (`keys`: the aux_keys of x's transcription), the rest
+        from each block's `aux_init` at the layout part's solution."""
+        from ..solve import solution_from_x
+
+        x = np.asarray(x, float)
+        n = self.layout.n_x
+        old = dict(zip(keys or [], x[n:])) if keys and len(x) == n + len(keys) else {}
+        out = np.concatenate([x[:n], np.zeros(self.n_x - n)])
+        new_keys = self.aux_keys()
+        sol = (solution_from_x(self.problem, out, self.s_con)
+               if any(k not in old for k in new_keys) else None)
+        at = n
+        for grp, block, start in self.aux_slots:
+            m = block.n_aux
+            here = new_keys[at - n:at - n + m * len(grp.s)]
+            init = (np.asarray(block.aux_init(sol, grp.s), float).ravel()
+                    if any(k not in old for k in here) else None)
+            out[start:start + m * len(grp.s)] = [old[k] if k in old else init[i] for i, k in enumerate(here)]
+            at += m * len(grp.s)
+        return out
+
+    def full_lam_x(self, lam_x, keys=None) -> np.ndarray:
+        """Bound multipliers in this transcription's x: the layout's, then by key (else 0)."""
+        n = self.layout.n_x
+        lam_x = np.asarray(lam_x, float)
+        old = dict(zip(keys or [], lam_x[n:])) if keys and len(lam_x) == n + len(keys) else {}
+        return np.concatenate([lam_x[:n], [old.get(k, 0.0) for k in self.aux_keys()]])
+
     def _p(self, grp: Group, p):
         """The p input of a group's mapped Functions: (c_r, friction scale) at every point, then
         the blocks' per-point constants (numbers, computed once per transcription)."""
@@ -840,7 +922,7 @@ class Transcription:
         return ca.vertcat(ca.repmat(p, 1, N), self._params[key])
 
     def _time_gradient(self) -> ca.DM:
-        e = np.zeros(self.layout.n_x)
+        e = np.zeros(self.n_x)
         if self.layout.free_time:
             e[self.layout.time_index] = self.time_cost
         return ca.DM(e)
@@ -888,7 +970,7 @@ class Transcription:
             blocks = ca.diagcat(*ca.horzsplit(JL, L)) if N > 1 else JL
             J_parts.append(ca.mtimes(blocks, self._scatter(starts)))
         g = ca.vertcat(*g_parts) if g_parts else ca.MX(0, 1)
-        J = ca.vertcat(*J_parts) if J_parts else ca.MX(0, self.layout.n_x)
+        J = ca.vertcat(*J_parts) if J_parts else ca.MX(0, self.n_x)
         return ca.Function("nlp_jac_g", [x, p], [g, J], ["x", "p"], ["g", "jac_g_x"])
 
     def _group_jacobian(self, grp, z, y, p, w) -> dict:
@@ -959,7 +1041,7 @@ class Transcription:
                                            ca.repmat(lam_f, 1, N), basis)
             values.append(M.nz[:])  # block k's non-zeros follow block k-1's (column-major)
         sp, Q = self._hessian_scatter()
-        H = ca.MX(sp, ca.mtimes(Q, ca.vertcat(*values))) if values else ca.MX(self.layout.n_x, self.layout.n_x)
+        H = ca.MX(sp, ca.mtimes(Q, ca.vertcat(*values))) if values else ca.MX(self.n_x, self.n_x)
         return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [H],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
@@ -990,14 +1072,14 @@ class Transcription:
                 lo, hi = np.minimum(a, c), np.maximum(a, c)
                 w = np.where((r_l != c_l) & (lo == hi), 2.0, 1.0)
                 cols.append(n_values + np.flatnonzero(keep))
-                targets.append((lo * self.layout.n_x + hi)[keep])
+                targets.append((lo * self.n_x + hi)[keep])
                 weights.append(w[keep])
                 n_values += len(r_l)
         cols = np.concatenate(cols) if cols else np.zeros(0, int)
         targets = np.concatenate(targets) if targets else np.zeros(0, int)
         weights = np.concatenate(weights) if weights else np.zeros(0)
         used = np.unique(targets)
-        n = self.layout.n_x
+        n = self.n_x
         rows_h, cols_h = used // n, used % n  # (row <= col): upper triangle
         sp = ca.Sparsity.triplet(n, n, rows_h.tolist(), cols_h.tolist())
         # position of each (row, col) among sp's non-zeros (column-major)
@@ -1016,8 +1098,8 @@ class Transcription:
         i == j counts each unordered x pair once. target = row * n_x + col, row <= col."""
         from scipy.sparse import csr_matrix
 
-        n = self.layout.n_x
-        Acsr = csr_matrix(np.array(ca.DM(A)))
+        n = self.n_x
+        Acsr = csr_matrix(ca.DM(A).sparse())  # never dense: with own variables x is large
         ri, ci = np.array(sp_z.get_triplet())
         nnz = len(ri)
         vals, targets, weights = [], [], []

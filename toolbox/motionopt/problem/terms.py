@@ -75,6 +75,14 @@ class Block:
     key: str = ""
     curvature: bool = True   # separate blocks: their rows' second derivatives in the Hessian
     points: tuple[float, ...] = ()  # per-point blocks: fixed points (s) where they also hold
+    # separate blocks: per-point decision variables of their own (e.g. separating planes), so
+    # nothing in the rows depends on the iterate; expr(pt, params, aux), bounds per variable,
+    # aux_init(solution, s values) -> (len(s), n_aux) start values from a guess
+    n_aux: int = 0
+    aux_lb: np.ndarray | None = None
+    aux_ub: np.ndarray | None = None
+    aux_init: Callable | None = None
+    aux_names: tuple = ()  # per-point variable names (keys that survive added pairs), else indices
 
 @dataclass(frozen=True)
 class CoefficientBounds:
@@ -345,10 +353,10 @@ def fine_grid(n_con: int, factor: int) -> tuple:
     return tuple(float(s) for s in np.linspace(0.0, 1.0, factor * (n_con - 1) + 1))
 
 
-def _fine_points(spec, ctx) -> tuple:
-    """A kinematic term's fixed fine grid: its `grid_factor` (default 3) on the study's grid."""
+def _fine_points(spec, ctx, default: int = GRID_FACTOR) -> tuple:
+    """A kinematic term's fixed fine grid: its `grid_factor` on the study's grid."""
     n_con = int((ctx.config.get("discretization") or {}).get("constraint_points", 0) or 0)
-    return fine_grid(n_con, int(spec.get("grid_factor", GRID_FACTOR)))
+    return fine_grid(n_con, int(spec.get("grid_factor", default)))
 
 
 @constraint("half_plane")
@@ -443,8 +451,13 @@ def _self_collision(spec, ctx, path, terms):
         terms.notes.append(f"{_name(spec)}: robot '{ctx.robot.name}' has no collision shapes in its "
                            "URDF: self-collision is not constrained")
         return
-    block = collision_block(spec, ctx, path, linearization=ctx.linearization,
-                            forced=ctx.forced_pairs)
+    if spec.get("rows", "planes") == "planes":
+        from ..geometry.planes import plane_block
+
+        block = plane_block(spec, ctx, forced=ctx.forced_pairs, points=_fine_points(spec, ctx, 1))
+    else:
+        block = collision_block(spec, ctx, path, linearization=ctx.linearization,
+                                forced=ctx.forced_pairs)
     if block is not None:
         terms.blocks.append(block)
     else:

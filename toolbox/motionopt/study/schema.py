@@ -496,6 +496,10 @@ class SelfCollisionConstraint(Constraint):
     # micrometre its curvature (1 / smoothing) swamps the Hessian, above 5 cm it asks for 14 cm more
     smoothing: Annotated[float, Field(strict=True, ge=1e-6, le=0.05, allow_inf_nan=False)] = 0.001
     curvature: Bool = True             # the rows' second derivatives in the Hessian (off: IPOPT stalls, docs/performance.md)
+    # planes: separating planes as variables, one structure for the whole optimization;
+    # linearized: planes fixed per solve about the last iterate (geometry/constraint.py)
+    rows: Literal["planes", "linearized"] = "planes"
+    grid_factor: GridFactor = 1        # planes: also hold on a fixed grid this many times finer
 
 
 class GroundClearanceConstraint(Constraint):
