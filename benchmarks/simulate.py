@@ -128,7 +128,8 @@ def main() -> int:
 
     # baseline: MuJoCo alone on the same plant model
     from motionopt.simulate.params import payload
-    from motionopt.simulate.plant import MujocoPlant, PlantOptions
+    from motionopt.simulate.options import PlantOptions
+    from motionopt.simulate.plant import MujocoPlant
 
     masses, carried = payload(inputs.plant)
     plant = MujocoPlant(robot, PlantOptions(), extra_masses=masses, carried=carried)

@@ -145,7 +145,8 @@ SHIN_PAIR_SRDF = """<?xml version="1.0"?>
 
 
 def _plant_excludes(robot) -> set:
-    from motionopt.simulate.plant import PlantOptions, build_spec
+    from motionopt.simulate.options import PlantOptions
+    from motionopt.simulate.spec import build_spec
 
     spec = build_spec(robot, PlantOptions(collision="meshes"))[0]
     return {frozenset((e.bodyname1, e.bodyname2)) for e in spec.excludes}

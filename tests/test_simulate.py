@@ -18,8 +18,10 @@ from motionopt.errors import UserError
 from motionopt.numeric import with_extra_masses
 from motionopt.simulate.controller import JointCommand, controller_gains
 from motionopt.simulate.master import cosimulate
-from motionopt.simulate.plant import (SATURATION_TORQUE, SATURATION_VOLTAGE, CarriedObject, ExtraMass,
-                                      MujocoPlant, PlantOptions)
+from motionopt.simulate.motors import SATURATION_TORQUE, SATURATION_VOLTAGE
+from motionopt.simulate.options import PlantOptions
+from motionopt.simulate.payload import CarriedObject, ExtraMass
+from motionopt.simulate.plant import MujocoPlant
 from motionopt.simulate.sources import FmuSource, TableSource
 
 from sim_cases import balanced_stance, foot_lift
@@ -183,16 +185,16 @@ def test_wrenches_agree_with_mujoco_contact_force(mini_biped, good):
 
 def test_saturation_on_the_torque_box_and_the_voltage_line(rotor):
     plant = MujocoPlant(rotor)
-    u_max, k = plant.u_max[0], plant.k_voltage[0]
+    u_max, k = plant.motors.u_max[0], plant.motors.k_voltage[0]
     qd = np.array([0.5 * rotor.actuators.qd_max[0]])
-    u, code = plant.saturate(np.array([2 * u_max]), qd)          # driving: voltage line
+    u, code = plant.motors.saturate(np.array([2 * u_max]), qd)          # driving: voltage line
     assert u[0] == pytest.approx(u_max - k * qd[0]) and code[0] == SATURATION_VOLTAGE
-    u, code = plant.saturate(np.array([-2 * u_max]), qd)         # braking: torque box
+    u, code = plant.motors.saturate(np.array([-2 * u_max]), qd)         # braking: torque box
     assert u[0] == pytest.approx(-u_max) and code[0] == SATURATION_TORQUE
-    u, code = plant.saturate(np.array([0.3 * u_max]), qd)
+    u, code = plant.motors.saturate(np.array([0.3 * u_max]), qd)
     assert u[0] == pytest.approx(0.3 * u_max) and code[0] == 0
     off = MujocoPlant(rotor, PlantOptions(torque_limits=False, voltage_limits=False))
-    assert off.saturate(np.array([5 * u_max]), qd)[0][0] == pytest.approx(5 * u_max)
+    assert off.motors.saturate(np.array([5 * u_max]), qd)[0][0] == pytest.approx(5 * u_max)
 
 
 def _spin(rotor, options, torque, seconds=3.0):

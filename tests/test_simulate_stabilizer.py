@@ -13,7 +13,9 @@ from motionopt.errors import UserError
 from motionopt.simulate.controller import controller_gains
 from motionopt.simulate.master import cosimulate
 from motionopt.simulate.metrics import FallMonitor
-from motionopt.simulate.plant import Measurement, MujocoPlant, PlantOptions
+from motionopt.simulate.options import PlantOptions
+from motionopt.simulate.plant import MujocoPlant
+from motionopt.simulate.sensing import Measurement
 from motionopt.simulate.sources import TableSource
 from motionopt.simulate.stabilizer import (DEFAULT_GAINS, Stabilizer, StabilizerGains, com_shift,
                                            gains_from, stabilizer_gains)

@@ -115,8 +115,8 @@ def robot_for_plant(section: dict, source: str = "plant section"):
 
 
 def payload(section: dict):
-    """(extra masses, carried object) of a plant section as `simulate.plant` values."""
-    from .plant import CarriedObject, ExtraMass
+    """(extra masses, carried object) of a plant section as `simulate.payload` values."""
+    from .payload import CarriedObject, ExtraMass
 
     masses = tuple(ExtraMass(frame=m["frame"], mass=float(m["mass"]),
                              offset=tuple(float(x) for x in m.get("offset", (0, 0, 0))))

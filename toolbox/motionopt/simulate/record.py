@@ -15,7 +15,7 @@ def simulated_reference(trace, robot, *, every: int = 1, meta: dict | None = Non
     """A Reference of every `every`-th control instant of a trace (CoP and ZMP as in
     numeric.center_of_pressure / numeric.zero_moment_point, for all samples at once)."""
     from ..reference import Reference
-    from .plant import _cross
+    from .rigid import cross
 
     samples = trace.samples[::max(1, int(every))]
     n = len(samples)
@@ -35,7 +35,7 @@ def simulated_reference(trace, robot, *, every: int = 1, meta: dict | None = Non
                                  np.full(n, -z)])
         cop[c] = np.where(loaded[:, None], np.einsum("kij,kj->ki", R, local) + o, np.nan)
         f = np.einsum("kij,kj->ki", R, w[:, :3])
-        m = np.einsum("kij,kj->ki", R, w[:, 3:]) + _cross(o, f)
+        m = np.einsum("kij,kj->ki", R, w[:, 3:]) + cross(o, f)
         F += np.where(loaded[:, None], f, 0.0)
         M += np.where(loaded[:, None], m, 0.0)
         height = np.where(loaded, np.minimum(height, o[:, 2] - z * R[:, 2, 2]), height)

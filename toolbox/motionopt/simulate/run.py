@@ -255,7 +255,8 @@ def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, f
     from .master import cosimulate
     from .metrics import FallMonitor, TOLERANCE_DEFAULTS, evaluate
     from .params import payload
-    from .plant import MujocoPlant, PlantOptions
+    from .options import PlantOptions
+    from .plant import MujocoPlant
     from .variants import split
 
     ref = inputs.reference
