@@ -1,7 +1,7 @@
 """Offscreen MuJoCo drawing of posed shapes, for the filmstrip (`filmstrip.py`).
 
 Why a scene of mocap bodies: the shapes are `robot3d`'s (Pinocchio's visual model of the *reduced*
-robot, posed by the optimizer's forward kinematics); the plant's spec (`simulate.plant.build_spec`)
+robot, posed by the optimizer's forward kinematics); the plant's spec (`simulate.spec.build_spec`)
 keeps no visual meshes, and posing each shape from Pinocchio needs no second URDF-to-MuJoCo joint
 mapping. MuJoCo reads MUJOCO_GL once, at import: `choose_backend` sets it first, and mujoco is only
 imported inside the functions (`motionopt --help` stays instant).

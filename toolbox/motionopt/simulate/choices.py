@@ -1,7 +1,7 @@
 """The named choices of the simulate stage: reference sources and plant options.
 
 Light module (no numpy, no MuJoCo): the study schema and the `simulate` command take their choices
-from here, the plant (`plant.PlantOptions`) checks against the same names.
+from here, the plant (`options.PlantOptions`) checks against the same names.
 """
 
 SOURCES = ("auto", "fmu", "reference")

@@ -33,7 +33,7 @@ import numpy as np
 @dataclass
 class Trace:
     """What one co-simulation produced: per control instant the setpoint, the command and the
-    plant sample (`simulate.plant.PlantSample`); `stopped` is the reason an early stop gave."""
+    plant sample (`simulate.sensing.PlantSample`); `stopped` is the reason an early stop gave."""
 
     setpoints: list = field(default_factory=list)
     commands: list = field(default_factory=list)
