@@ -81,7 +81,7 @@ def test_every_post_option_a_study_may_set_has_a_value_check():
     import dataclasses
 
     from motionopt.post.options import CHECKED
-    from motionopt.post.report import PostOptions
+    from motionopt.post.options import PostOptions
 
     settable = {f.name for f in dataclasses.fields(PostOptions)} - {"retime_factors"}
     assert settable == CHECKED, f"post options without a load-time value check: {sorted(settable - CHECKED)}"

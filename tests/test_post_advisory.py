@@ -17,9 +17,9 @@ import pytest
 from motionopt import numeric
 from motionopt.errors import UserError
 from motionopt.model import Contact, Sole, load_robot
-from motionopt.post import check_path_toppra, post_process, write_post_report
+from motionopt.post import check_path_toppra, format_post_summary, post_process, write_post_report
 from motionopt.post.__main__ import main as summary_main
-from motionopt.post.report import collect_failures, format_post_summary
+from motionopt.post.failures import collect_failures
 
 from optim_cases import rest_to_rest_cubic
 

@@ -13,7 +13,7 @@ from motionopt.errors import UserError
 from motionopt.model import load_robot
 from motionopt.post import check_limits, post_process, retime
 from motionopt.post.physics import full_state, support_placement
-from motionopt.post.report import _payload_option
+from motionopt.post.options import _payload_option
 from motionopt.post.retime import reference_from_states
 from test_post_biped import joint_motion
 

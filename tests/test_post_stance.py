@@ -126,7 +126,7 @@ def test_held_leg_that_ends_stretched_follows_its_positions(talos):
     from pathlib import Path
 
     from motionopt.post.limits import check_limits, summary
-    from motionopt.post.report import PostOptions
+    from motionopt.post.options import PostOptions
     from motionopt.post.retime import reference_from_states
 
     start = json.loads((Path(__file__).parent / "data" / "talos_kick_nofriction_start.json").read_text())

@@ -19,10 +19,13 @@ Public API (docs/post.md):
   (`python -m motionopt.post post.json`).
 """
 
+from ..jsonsafe import json_safe
 from .limits import check_limits
-from .report import PostOptions, format_post_summary, json_safe, post_process, write_post_report
+from .options import PostOptions
+from .report import post_process, write_post_report
 from .retime import retime
 from .ruckig_checks import KinematicLimits, check_jerk, transition
+from .summary_text import format_post_summary
 from .toppra_checks import check_path_toppra
 
 __all__ = ["KinematicLimits", "PostOptions", "check_jerk", "check_limits", "check_path_toppra",

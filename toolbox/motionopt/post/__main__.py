@@ -4,7 +4,7 @@ failures with joint / contact, ratio and time, advisory derived limits)."""
 import json
 import sys
 
-from .report import format_post_summary
+from .summary_text import format_post_summary
 
 
 def main(argv=None) -> int:

@@ -147,7 +147,7 @@ def check_limits(reference, robot, *, tol: float = DEFAULT_TOL, unloaded: float 
     Returns
     -------
     dict
-        JSON-safe once passed through `report.json_safe`: {"ok", "tol", "samples", "duration",
+        JSON-safe once passed through `jsonsafe.json_safe`: {"ok", "tol", "samples", "duration",
         "joint_position", "joint_speed", "torque", "voltage", "contacts": {name: {...}}}; each
         joint entry has worst_ratio, at (joint), time, index and per (joint -> worst ratio).
     """

@@ -128,7 +128,7 @@ def transition(robot, from_state, to_state, limits: KinematicLimits | dict | Non
     dict
         {"status": "ok" | ruckig's error, "message", "duration" [s], "rate", "joint_names",
         "t" (M,), "q", "qd", "qdd", "jerk" (M, n) (jerk: finite difference of qdd), "limits",
-        "check": worst ratios to v/a/j at the samples}. Arrays are numpy; `report.json_safe` drops
+        "check": worst ratios to v/a/j at the samples}. Arrays are numpy; `jsonsafe.json_safe` drops
         them to lists.
     """
     from ruckig import (DurationDiscretization, InputParameter, Result, Ruckig, RuckigError,

@@ -287,7 +287,8 @@ def _signal_name(code: int) -> str:
 def compose_summary(task: dict, result: dict | None, *, timed_out: bool = False,
                     returncode: int | None = 0) -> dict:
     """The point's summary: store fields first, then the runner's own summary fields."""
-    from .store import RUNNER_STATUSES, jsonable
+    from ..jsonsafe import json_safe
+    from .store import RUNNER_STATUSES
 
     runner_summary: dict = {}
     error, error_path = None, None
@@ -308,7 +309,7 @@ def compose_summary(task: dict, result: dict | None, *, timed_out: bool = False,
         if not isinstance(summary, dict):
             status, error = "failed", f"runner returned {type(summary).__name__}, expected a summary dict"
         else:
-            runner_summary = jsonable(summary)
+            runner_summary = json_safe(summary)
             status = runner_summary.get("status")
             if status not in RUNNER_STATUSES:
                 error = (f"runner returned status {status!r} (expected one of: "
@@ -322,7 +323,7 @@ def compose_summary(task: dict, result: dict | None, *, timed_out: bool = False,
     record = {
         "hash": task["hash"], "status": status, "error": error,
         "study": task.get("study"), "index": task.get("index"),
-        "overrides": jsonable(task.get("overrides") or {}),
+        "overrides": json_safe(task.get("overrides") or {}),
         "warm_start": task.get("warm_start_hash") or task.get("warm_start"),
         # the point it would start from by the study's rule (sweep order), used only if converged
         "warm_start_source": task.get("warm_start_source"),

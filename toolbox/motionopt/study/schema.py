@@ -609,7 +609,7 @@ class Post(Model):
     def _check_names(self):
         from difflib import get_close_matches
 
-        from ..post.report import PostOptions
+        from ..post.options import PostOptions
 
         known = sorted(f.name for f in dataclasses.fields(PostOptions)
                        if f.name not in ("retime_factors",))

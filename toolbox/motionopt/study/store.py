@@ -26,7 +26,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 import os
 import re
 from contextlib import contextmanager
@@ -35,6 +34,7 @@ from typing import Any, Iterable
 
 from ..atomic import atomic_path, write_text_atomic
 from ..errors import UserError
+from ..jsonsafe import json_safe
 
 STATUSES = ("converged", "infeasible", "max_iterations", "failed", "timeout")
 RUNNER_STATUSES = ("converged", "infeasible", "max_iterations", "failed")
@@ -48,28 +48,8 @@ RESULT_COLUMNS = ("objective", "final_time", "iterations", "solve_seconds",
 TRAIL_COLUMNS = ("wall_seconds", "warm_start", "attempt", "error", "post_failure")
 
 
-def jsonable(value: Any) -> Any:
-    """Plain JSON data: numpy scalars/arrays, tuples, paths converted; non-finite floats -> None."""
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    if isinstance(value, bool) or value is None or isinstance(value, str):
-        return value
-    if isinstance(value, int):
-        return int(value)
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, os.PathLike):
-        return str(value)
-    tolist = getattr(value, "tolist", None)  # numpy scalars and arrays
-    if callable(tolist):
-        return jsonable(tolist())
-    return str(value)
-
-
 def dump_json(data: Any) -> str:
-    return json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n"
+    return json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n"
 
 
 def _is_int(v) -> bool:
@@ -207,7 +187,7 @@ class StudyStore:
     def write_summary(self, digest: str, record: dict) -> Path:
         """Write summary.json atomically (the last file of a point), with the checksum of its own
         content (`checksum`), so that a bit flip inside it is found too."""
-        record = jsonable({k: v for k, v in record.items() if k != "checksum"})
+        record = json_safe({k: v for k, v in record.items() if k != "checksum"})
         record["checksum"] = summary_checksum(record)
         return write_text_atomic(self.point_dir(digest) / "summary.json", dump_json(record))
 
