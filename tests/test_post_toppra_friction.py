@@ -11,7 +11,7 @@ from motionopt.model import load_robot
 from motionopt.post import check_path_toppra
 from motionopt.post.physics import support_inverse_dynamics
 from motionopt.post.resample import path_of
-from motionopt.post.toppra_checks import dry_friction, torque_coefficients
+from motionopt.post.toppra_torque import dry_friction, torque_coefficients
 
 C_R = 100.0
 
