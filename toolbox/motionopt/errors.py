@@ -26,6 +26,20 @@ class SolverFailure(Exception):
     """The optimizer ran but did not produce a converged motion (result still written)."""
 
 
+def dotted_path(path: tuple) -> str:
+    """("constraints", 3, "frame") -> "constraints[3].frame": how messages name a field.
+
+    Here, at the bottom layer, because `FieldError` needs it and `yamlio` imports this module
+    (yamlio re-exports it for its callers)."""
+    out = ""
+    for part in path:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
 class FieldError(UserError):
     """A UserError about one field of a study or robot file, located by its path.
 
@@ -34,8 +48,6 @@ class FieldError(UserError):
     """
 
     def __init__(self, path: tuple, message: str):
-        from .yamlio import dotted_path
-
         self.path = tuple(path)
         self.message = message
         super().__init__(message, field=dotted_path(self.path) or None)

@@ -18,7 +18,7 @@ from typing import Any
 
 import yaml
 
-from .errors import UserError
+from .errors import UserError, dotted_path
 from .limits import LIMITS
 
 
@@ -86,16 +86,6 @@ class Section(Mapping):
         if self._source is None:
             return UserError(message, field=dotted_path(path) or None)
         return Located(data=None, source=self._source, lines=self._lines).error(path, message)
-
-
-def dotted_path(path: tuple) -> str:
-    out = ""
-    for part in path:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):

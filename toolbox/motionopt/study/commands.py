@@ -126,7 +126,7 @@ def _point_error(study, point, record) -> str:
 
 
 def _dotted(path) -> str:
-    from ..yamlio import dotted_path
+    from ..errors import dotted_path
 
     return dotted_path(tuple(path))
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 from difflib import get_close_matches
 from typing import Any, Literal, Union
 
-from ..errors import FieldError, UserError
-from ..yamlio import Located, dotted_path
+from ..errors import FieldError, UserError, dotted_path
+from ..yamlio import Located
 
 
 # ---- where things came from -----------------------------------------------------------------

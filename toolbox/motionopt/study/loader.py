@@ -20,8 +20,8 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from ..errors import FieldError, UserError
-from ..yamlio import Located, dotted_path, load_yaml
+from ..errors import FieldError, UserError, dotted_path
+from ..yamlio import Located, load_yaml
 from .diagnostics import SourceMap, StudyError, located_error, locate_field_error, validation_problems
 from .schema import FrozenDict, StudyConfig, point_hash, with_default_constraints
 from .sweep import expand, point_label

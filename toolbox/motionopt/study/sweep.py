@@ -136,7 +136,7 @@ def _named_index(items: list, name: str, listing: str) -> int:
 
 
 def _dotted(path) -> str:
-    from ..yamlio import dotted_path
+    from ..errors import dotted_path
 
     return dotted_path(tuple(path))
 
