@@ -385,7 +385,7 @@ def load_case(path: str | Path, label: str | None = None) -> Case:
             summary = json.loads(sfile.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise UserError(f"cannot read summary ({exc})", source=str(sfile)) from None
-        from ..study.store import summary_problem
+        from ..summary import summary_problem
 
         problem = summary_problem(summary, in_store=False)
         if problem:  # wrong field types would fail somewhere in the panels instead
