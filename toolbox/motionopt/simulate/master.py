@@ -21,13 +21,16 @@ command and the plant's sample.
 
 from __future__ import annotations
 
-import math
 import sys
 import time as _time
 from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
+
+# the clock rules live with the stage's options (light: the study schema refuses what they refuse);
+# named here too, where the loop applies them
+from .options import STUDY_NAMES, clock_problems, span_problems, whole_steps  # noqa: F401
 
 
 @dataclass
@@ -51,64 +54,6 @@ class Trace:
 
     def reference(self, name: str) -> np.ndarray:
         return np.array([getattr(s, name) for s in self.setpoints])
-
-
-def whole_steps(period: float, step: float) -> int | None:
-    """period / step if it is a whole number >= 1 (to rounding), else None: the loop holds each
-    command, and delays it, over whole plant steps. The study schema refuses what this refuses,
-    so this module stays light (no MuJoCo)."""
-    ratio = period / step
-    if not math.isfinite(ratio):
-        return None
-    n = int(round(ratio))
-    return n if n >= 1 and abs(ratio - n) <= 1e-9 * max(1.0, ratio) else None
-
-
-STUDY_NAMES = {key: f"simulate.{key}" for key in ("plant_step", "control_rate", "settle", "hold", "robustness")}
-
-
-def clock_problems(plant_step: float, control_rate: float, variants=(), *,
-                   names: dict = STUDY_NAMES) -> list[tuple]:
-    """(key, message) for a control period, or a variant's delay, that is not a whole number of
-    plant steps. Key "control_rate" is about both settings (the caller names the one the user set),
-    an int the index of the variant in `variants`. One rule for the study schema and the command
-    line; `names` is how each names the settings."""
-    from .variants import VARIANTS, split
-
-    step = f"({names['plant_step']} = {plant_step:g} s)"
-    out = []
-    if whole_steps(1.0 / control_rate, plant_step) is None:
-        out.append(("control_rate", f"the control period 1 / {names['control_rate']} = "
-                                    f"{1.0 / control_rate:.6g} s is not a whole number of plant steps {step}"))
-    for i, name in enumerate(variants):
-        delay = split(name)[1] if name in VARIANTS else None
-        if delay and whole_steps(delay, plant_step) is None:
-            out.append((i, f"variant '{name}' delays commands by {delay:g} s, not a whole number of "
-                           f"plant steps {step}"))
-    return out
-
-
-def span_problems(plant_step: float, control_rate: float, span: float, longest: float | None = None, *,
-                  names: dict = STUDY_NAMES) -> list[tuple[str, str]]:
-    """(key, message) for a clock that would not end: a control period longer than the `span` s
-    simulated (settle + motion + hold; the loop runs whole periods, so a 1e-6 Hz rate would run
-    1e9 plant steps in its first one), or more plant or control steps over `longest` s (default:
-    span; a free-time study's longest motion) than the simulation_steps limit. Within these the
-    loop runs at most ~2.5 x the limit's plant steps."""
-    from ..limits import LIMITS
-
-    longest = span if longest is None else longest
-    period, out = 1.0 / control_rate, []
-    if period > span:
-        motion = "motion" if longest == span else "shortest motion"
-        out.append(("control_rate", f"the control period 1 / {names['control_rate']} = {period:.6g} s is "
-                                    f"longer than the {span:g} s simulated (settle + {motion} + hold)"))
-    cap = LIMITS["simulation_steps"].value()
-    for key, steps in (("plant_step", longest / plant_step), ("control_rate", longest * control_rate)):
-        if steps > cap:
-            out.append((key, f"{steps:.3g} {key.split('_')[0]} steps over {longest:g} s (settle + motion "
-                             f"+ hold) is more than the limit of {cap} ({LIMITS['simulation_steps'].hint()})"))
-    return out
 
 
 def _whole(period: float, step: float, what: str) -> int:

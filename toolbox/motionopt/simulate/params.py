@@ -16,7 +16,6 @@ import numpy as np
 from ..errors import UserError
 
 PLANT_FORMAT = "motionopt.plant/1"
-PLANT_FILE = "plant.json"  # inside an FMU: resources/plant.json
 _ACTUATOR_FIELDS = ("u_v", "u_d", "R", "K_em", "u_max", "qd_max")
 DEFAULT_C_R = 100.0
 

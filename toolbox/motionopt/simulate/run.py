@@ -48,14 +48,14 @@ class Inputs:
 
 
 def check_settings(settings: dict, names: dict | None = None, given=()) -> None:
-    """The settings' numbers, variant names and clock (simulate.master.clock_problems) before
+    """The settings' numbers, variant names and clock (simulate.options.clock_problems) before
     anything is read or built: the study's own values were checked when it loaded, command-line
     overrides were not. `names`: how errors name each setting (the CLI's options; default the
     study's fields); `given`: the settings set on the command line, named first when two clash."""
     import math
 
-    from .master import STUDY_NAMES, clock_problems
-    from .variants import VARIANTS
+    from .choices import VARIANTS
+    from .options import STUDY_NAMES, clock_problems
 
     names = {**STUDY_NAMES, **(names or {})}
     for key in ("plant_step", "control_rate", "settle", "hold"):
@@ -79,10 +79,10 @@ def check_settings(settings: dict, names: dict | None = None, given=()) -> None:
 
 
 def check_steps(settings: dict, duration: float, names: dict | None = None, given=()) -> None:
-    """The clock over settle + `duration` + hold within its bounds (simulate.master.span_problems)
+    """The clock over settle + `duration` + hold within its bounds (simulate.options.span_problems)
     before the plant is built: a --plant-step of 1e-12 s or a --control-rate of 1e-6 Hz would never
     end. `names`, `given` as for `check_settings`."""
-    from .master import STUDY_NAMES, span_problems
+    from .options import STUDY_NAMES, span_problems
 
     names = {**STUDY_NAMES, **(names or {})}
     span = float(settings["settle"]) + float(duration) + float(settings["hold"])
@@ -104,7 +104,7 @@ def settings_from(section: dict | None, **overrides) -> dict:
 # ---- inputs ----------------------------------------------------------------------------------
 
 def _fmu_plant(path: Path) -> dict | None:
-    from .params import PLANT_FILE
+    from ..export.fmu.table import PLANT_FILE
 
     try:
         with zipfile.ZipFile(path) as zf:

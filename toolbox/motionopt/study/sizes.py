@@ -95,8 +95,8 @@ def size_problems(config, n_joints: int) -> list[tuple[tuple, str]]:
 def _simulation_problems(config, sim, n_joints: int) -> list[tuple[tuple, str]]:
     """The simulate stage's clock and recorded samples (a plant_step of 1e-12 s or a control_rate
     of 1e-6 Hz would never end, a record_rate of 1e12 Hz would not fit in memory); the clock's
-    rules are the stage's own (simulate.master.span_problems)."""
-    from ..simulate.master import span_problems
+    rules are the stage's own (simulate.options.span_problems)."""
+    from ..simulate.options import span_problems
 
     m = config.motion
     bounded = m.free_time and m.duration_bounds

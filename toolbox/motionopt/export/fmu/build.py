@@ -25,7 +25,7 @@ from ...atomic import atomic_path
 from ...cache import cache_dir, content_hash, record_hash, verify_cached
 from ...errors import UserError
 from .description import HEADERS, FmuDescription, describe
-from .table import TABLE_FILE
+from .table import PLANT_FILE, TABLE_FILE
 
 COMPILE_FLAGS = ("-std=c99", "-O1", "-fPIC", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden")
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
@@ -192,8 +192,6 @@ def build_fmu(reference, path: str | os.PathLike, *, version: int = 2, interpola
     files = fmu_files(desc)
     if reference.meta.get("plant"):  # what `motionopt simulate` builds its plant from
         import json
-
-        from ...simulate.params import PLANT_FILE
 
         files[f"resources/{PLANT_FILE}"] = json.dumps(reference.meta["plant"], indent=1).encode()
     if not source_only:

@@ -16,6 +16,9 @@ MAGIC = b"MOTIONTB"
 VERSION = 1
 HEADER = struct.Struct("<8sIIII")
 TABLE_FILE = "table.motab"
+# the plant section (simulate.params) an FMU carries, so `motionopt simulate` can rebuild the plant
+# from the FMU alone: named here, in the FMU layout, because the export writes it first
+PLANT_FILE = "plant.json"  # inside an FMU: resources/plant.json
 
 
 def encode_table(data: np.ndarray) -> bytes:
