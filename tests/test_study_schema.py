@@ -212,3 +212,17 @@ def test_docs_list_every_accepted_value(field, values):
     rows = [line for line in DOCS.read_text(encoding="utf-8").splitlines() if line.startswith(f"| `{field}` |")]
     assert any(all(f"`{v}`" in row for v in values) for row in rows), (
         f"no row of `{field}` in docs/studies.md lists all of {values}")
+
+
+def test_loading_a_study_imports_no_solver_simulator_or_viewer():
+    """The schema and the loader stay light (`motionopt validate` at start-up): the stage modules
+    they take their choices from import no casadi, pinocchio, MuJoCo or rerun."""
+    import subprocess
+    import sys
+
+    study = Path(__file__).resolve().parents[1] / "studies" / "mini_kick_simulate.yaml"
+    probe = ("import sys, motionopt.study.schema as s, motionopt.study.loader as l; "
+             f"l.load_study({str(study)!r}); "
+             "print(sorted(m for m in ('casadi', 'pinocchio', 'mujoco', 'rerun') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -1,4 +1,5 @@
-"""Sweeps: parameter paths, their expansion into points, and the nearest finished neighbour.
+"""Sweeps: the `sweep` section, parameter paths, their expansion into points, and the nearest
+finished neighbour.
 
 A swept key is a path into the study such as `friction.c_r`, `criteria[0].weight` or
 `criteria.energy.weight` (a criterion or constraint by its name, or by its type when unnamed).
@@ -16,10 +17,41 @@ import math
 import re
 import typing
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any
+
+from pydantic import Field, model_validator
 
 from .diagnostics import (SourceMap, _is_model, _is_union, _split, field_name, field_type, located_error,
                           model_keys, suggest)
+from .values import FrozenDict, Map, Model, field_error
+
+# ---- the sweep section of a study ---------------------------------------------------------
+
+
+class Sweep(Model):
+    """The `sweep` section of a study (validated with it; `expand` below makes its points)."""
+
+    grid: Map(Annotated[tuple[Any, ...], Field(min_length=1)]) = Field(default_factory=lambda: FrozenDict())
+    zip: Map(Annotated[tuple[Any, ...], Field(min_length=1)]) = Field(default_factory=lambda: FrozenDict())
+
+    @model_validator(mode="after")
+    def _check(self):
+        if not self.grid and not self.zip:
+            raise field_error((), "no swept parameters (expected grid and/or zip with at least one path)")
+        lengths = {k: len(v) for k, v in self.zip.items()}
+        if lengths:
+            first = next(iter(lengths))
+            for key, n in lengths.items():
+                if n != lengths[first]:
+                    raise field_error(("zip", key), f"{n} values but zip '{first}' has "
+                                      f"{lengths[first]} (expected zip lists of equal lengths)")
+        for key in self.grid:
+            if key in self.zip:
+                raise field_error(("zip", key), f"'{key}' is swept in both grid and zip")
+        return self
+
+
+# ---- paths and expansion --------------------------------------------------------------------
 
 _TOKEN = re.compile(r"([^\[\]]*)((?:\[-?\d+\])*)")
 _NAMED_LISTS = ("criteria", "constraints")

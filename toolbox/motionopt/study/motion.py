@@ -1,0 +1,188 @@
+"""The motion side of the study schema: `motion` (duration, contacts, postures, carried masses
+and object), `discretization`, `friction` and the study-level solved `postures`.
+
+What the robot does, apart from what it is judged by (terms.py) and what the stages after the
+solve do with it (stages.py).
+"""
+
+from typing import Annotated, Literal, Optional
+
+from pydantic import AfterValidator, Field, field_validator, model_validator
+
+from .values import (Bool, FixedValue, FrozenDict, Int, Map, Model, Name, NonNegative, Positive, PostureRef,
+                     Vec3, _contacts_once, field_error)
+
+# ---- carried masses and objects -------------------------------------------------------------
+
+
+class ExtraMass(Model):
+    frame: Name
+    mass: NonNegative
+    offset: Vec3 = (0.0, 0.0, 0.0)
+
+
+# Fixed bounds of a carried object (docs/studies.md, "Limits"): far beyond any object a robot
+# holds, near enough that its weight, inertia and lever arm stay well-scaled finite numbers (an
+# object of 1e300 kg overflows the dynamics instead of making the motion infeasible).
+OBJECT_MAX_MASS = 10_000.0     # kg
+OBJECT_MAX_SIZE = 10.0         # m per side
+OBJECT_MAX_INERTIA = 1.0e6     # kg m2 per principal moment
+OBJECT_MAX_POSITION = 100.0    # m from the world origin (where the support sole starts)
+
+ObjectMass = Annotated[float, Field(strict=True, gt=0, le=OBJECT_MAX_MASS, allow_inf_nan=False)]
+ObjectSide = Annotated[float, Field(strict=True, gt=0, le=OBJECT_MAX_SIZE, allow_inf_nan=False)]
+ObjectMoment = Annotated[float, Field(strict=True, ge=0, le=OBJECT_MAX_INERTIA, allow_inf_nan=False)]
+ObjectCoordinate = Annotated[float, Field(strict=True, ge=-OBJECT_MAX_POSITION, le=OBJECT_MAX_POSITION,
+                                          allow_inf_nan=False)]
+
+
+def _one_or_two(hands: tuple) -> tuple:
+    if len(hands) > 2:
+        raise field_error((), f"{len(hands)} hands (expected one or two frame names: the first "
+                          "carries the object, the second holds it)")
+    if len(set(hands)) != len(hands):
+        raise field_error((), "a hand is listed twice (expected one or two frames)")
+    return hands
+
+
+class CarriedObject(Model):
+    """A rigid object held by one or two hands: its weight and inertia act at its centre, and
+    with two hands their relative placement stays fixed (a closed chain through the object)."""
+
+    mass: ObjectMass                                                   # kg
+    hands: Annotated[tuple[Name, ...], Field(min_length=1), AfterValidator(_one_or_two)]
+    size: Optional[tuple[ObjectSide, ObjectSide, ObjectSide]] = None  # box [m]: default inertia, plots, plant
+    inertia: Optional[tuple[ObjectMoment, ObjectMoment, ObjectMoment]] = None  # about its centre [kg m2]
+    # world centre at the initial posture [m]; default: the hands' midpoint
+    position: Optional[tuple[ObjectCoordinate, ObjectCoordinate, ObjectCoordinate]] = None
+
+    @field_validator("inertia", mode="before")
+    @classmethod
+    def _three_moments(cls, v):
+        if isinstance(v, (list, tuple)):
+            rows = [r for r in v if isinstance(r, (list, tuple))]
+            got = (f"a {len(v)} x {len(rows[0])} matrix" if v and len(rows) == len(v) else
+                   f"{len(v)} values" if len(v) != 3 else None)
+            if got:
+                raise field_error((), f"got {got} (expected the principal moments [Ixx, Iyy, Izz] "
+                                  "about the centre, world axes at the initial posture, each >= 0 "
+                                  "[kg m^2])")
+        return v
+
+    @model_validator(mode="after")
+    def _check(self):
+        moments = self.inertia or ()
+        for i, value in enumerate(moments):  # a rigid body's principal moments: each <= the others' sum
+            others = sum(moments) - value
+            if value > others * (1 + 1e-9):
+                raise field_error(("inertia", i), f"{value:g} is more than the sum {others:g} of the "
+                                  "other two moments: no rigid body has these principal moments "
+                                  "(expected each moment <= the sum of the other two)")
+        return self
+
+
+# ---- sections -------------------------------------------------------------------------------
+
+
+class Motion(Model):
+    duration: Positive
+    free_time: Bool = False
+    duration_bounds: Optional[tuple[Positive, Positive]] = None
+    contacts: tuple[Name, ...] = ()
+    initial_posture: PostureRef
+    free_initial: Bool = False      # optimise the initial posture (initial_posture is then the guess)
+    final_posture: PostureRef = "free"
+    rest_start: Bool = True
+    rest_end: Bool = True
+    rest_order: Annotated[Int, Field(ge=1, le=2)] = 2   # 1: zero velocity; 2: zero velocity and acceleration
+    extra_masses: tuple[ExtraMass, ...] = ()
+    object: Optional[CarriedObject] = None
+    fixed_joints: Map(FixedValue) = Field(default_factory=lambda: FrozenDict())
+    # how further contacts stay on the ground: "ik" computes the closing leg's joints in closed
+    # form from the base (exact everywhere, no equality rows), "equality" adds closure equalities
+    # at the constraint points, "auto" uses ik where the leg's geometry allows it
+    closure: Literal["auto", "ik", "equality"] = "auto"
+
+    @model_validator(mode="after")
+    def _check(self):
+        _contacts_once(self.contacts)
+        if self.duration_bounds is not None:
+            lo, hi = self.duration_bounds
+            if lo >= hi:
+                raise field_error(("duration_bounds",),
+                                  f"bounds not ordered: {lo:g} >= {hi:g} (expected [min, max] with min < max)")
+        if self.free_time:
+            if self.duration_bounds is None:
+                raise field_error(("duration_bounds",),
+                                  "required when free_time is true (expected [min, max] in s)")
+            lo, hi = self.duration_bounds
+            if not lo <= self.duration <= hi:
+                raise field_error(("duration",), f"initial guess {self.duration:g} s is outside "
+                                  f"duration_bounds [{lo:g}, {hi:g}] (expected a value within them)")
+        return self
+
+
+class Refinement(Model):
+    enabled: Bool = True
+    tolerance: Positive = 0.01
+    max_rounds: Annotated[Int, Field(ge=0)] = 3
+    warm_start: Bool = True   # a round starts from the last one's x and multipliers
+
+
+class Discretization(Model):
+    degree: Annotated[Int, Field(ge=1)] = 3
+    coefficients: Annotated[Int, Field(ge=2)] = 9
+    integration_points: Annotated[Int, Field(ge=2)] = 61
+    constraint_points: Annotated[Int, Field(ge=2)] = 13
+    dense_factor: Annotated[Int, Field(ge=1)] = 10
+    convex_hull_limits: Bool = True
+    refinement: Refinement = Refinement()
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.coefficients <= self.degree:
+            raise field_error(("coefficients",), f"{self.coefficients} coefficients cannot carry a "
+                              f"degree-{self.degree} B-spline (expected coefficients > degree)")
+        return self
+
+
+class Friction(Model):
+    enabled: Bool = True
+    c_r: Positive = 100.0
+    continuation: tuple[Positive, ...] = ()
+
+    @model_validator(mode="after")
+    def _check(self):
+        values = self.continuation
+        for i in range(1, len(values)):
+            if values[i] <= values[i - 1]:
+                raise field_error(("continuation", i), f"{values[i]:g} after {values[i - 1]:g} "
+                                  "(expected strictly increasing values)")
+        if values and values[-1] >= self.c_r:
+            raise field_error(("continuation", len(values) - 1), f"{values[-1]:g} is not below "
+                              f"c_r = {self.c_r:g} (expected values solved before c_r)")
+        return self
+
+
+# ---- solved postures ------------------------------------------------------------------------
+
+
+class PostureTarget(Model):
+    """Where a body must be in a solved posture: world position (some axes) and/or orientation."""
+
+    frame: Name
+    position: Optional[Vec3] = None
+    axes: Name = "xyz"
+    orientation: Optional[Vec3] = None  # roll, pitch, yaw [rad]
+
+
+class SolvedPosture(Model):
+    """A statically stable posture found by optimisation (the paper pre-computes the lift's):
+    closest to `from` with the centre of pressure inside the supports, torques within limits and
+    the targets met. Motions refer to it by name in initial_posture / final_posture."""
+
+    from_: Name = Field(alias="from")
+    contacts: Optional[tuple[Name, ...]] = None  # default: motion.contacts
+    targets: tuple[PostureTarget, ...] = ()
+    fixed_joints: Map(FixedValue) = Field(default_factory=lambda: FrozenDict())
+    torque_scale: Positive = 0.8  # static torques within this fraction of u_max
