@@ -15,97 +15,120 @@ from .loader import Study
 
 
 def _robot_checks(config, robot) -> list[tuple[tuple, str]]:
-    """(data path, message) for every unknown name in one point config."""
-    out = []
-    joints = list(robot.joint_names)
-    contacts = list(robot.contacts)
-    solved = dict(getattr(config, "postures", None) or {})  # postures the study solves for itself
-    postures = list(robot.postures) + [name for name in solved if name not in robot.postures]
-    frames = [f.name for f in robot.model.frames]
-
-    def joint(path, name):
-        if name not in joints:
-            out.append((path, f"unknown joint '{name}' for robot '{robot.name}'" + suggest(name, joints, listing=False)))
-
-    def frame(path, name):
-        if not robot.model.existFrame(str(name)):
-            out.append((path, f"unknown frame '{name}' for robot '{robot.name}'" + suggest(name, frames, listing=False)))
-
-    for pname, spec in solved.items():
-        base = getattr(spec, "from_", None)
-        if base is not None and base not in robot.postures:
-            out.append((("postures", pname, "from"), f"unknown posture '{base}' for robot '{robot.name}'"
-                        + suggest(base, list(robot.postures))))
-        for i, c in enumerate(getattr(spec, "contacts", None) or ()):
-            if c not in contacts:
-                out.append((("postures", pname, "contacts", i), f"unknown contact '{c}' for robot "
-                            f"'{robot.name}'" + suggest(c, contacts)))
-        for i, target in enumerate(getattr(spec, "targets", None) or ()):
-            frame(("postures", pname, "targets", i, "frame"), target.frame)
-        for name in getattr(spec, "fixed_joints", None) or {}:
-            joint(("postures", pname, "fixed_joints", name), name)
-
-    m = config.motion
-    if robot.floating_base and not m.contacts:
-        out.append((("motion", "contacts"), f"robot '{robot.name}' has a floating base: expected at least "
-                    f"one contact fixed to the ground (one of: {', '.join(contacts) or 'none defined'})"))
-    for i, c in enumerate(m.contacts):
-        if c not in contacts:
-            extra = suggest(c, contacts) if contacts else " (this robot defines no contacts)"
-            out.append((("motion", "contacts", i), f"unknown contact '{c}' for robot '{robot.name}'{extra}"))
-    for key in ("initial_posture", "final_posture"):
-        value = getattr(m, key)
-        if isinstance(value, str):
-            if key == "final_posture" and value in ("initial", "free"):
-                continue
-            if value not in postures:
-                choices = postures + (["initial", "free"] if key == "final_posture" else [])
-                extra = suggest(value, choices) if choices else " (this robot defines no postures; use {joints: {...}})"
-                out.append((("motion", key), f"unknown posture '{value}' for robot '{robot.name}'{extra}"))
-        else:
-            if value.from_ is not None and value.from_ not in postures:
-                extra = suggest(value.from_, postures) if postures else " (this robot defines no postures)"
-                out.append((("motion", key, "from"), f"unknown posture '{value.from_}' for robot "
-                            f"'{robot.name}'{extra}"))
-            for name in value.joints:
-                joint(("motion", key, "joints", name), name)
-            if value.base is not None and not robot.floating_base:
-                out.append((("motion", key, "base"), f"robot '{robot.name}' has a fixed base "
-                            "(expected no base pose)"))
-    for name in m.fixed_joints:
-        joint(("motion", "fixed_joints", name), name)
-    for i, mass in enumerate(m.extra_masses):
-        frame(("motion", "extra_masses", i, "frame"), mass.frame)
-    if m.object is not None:
-        from ..errors import FieldError
-        from ..problem.build import check_object_hands
-
-        try:  # names first (with the robot's frames to suggest), then what the hands can hold
-            check_object_hands(robot, list(m.object.hands))
-        except FieldError as exc:
-            out.append((exc.path, exc.message))
-    for i, term in enumerate(config.criteria):
-        if getattr(term, "frame", None) is not None:
-            frame(("criteria", i, "frame"), term.frame)
-    for i, term in enumerate(config.constraints):
-        if getattr(term, "frame", None) is not None:
-            frame(("constraints", i, "frame"), term.frame)
-        if term.type == "half_plane" and term.relative_to != "world":
-            frame(("constraints", i, "relative_to"), term.relative_to)
-        if term.type == "joint_limits":
-            for name in term.overrides:
-                joint(("constraints", i, "overrides", name), name)
-        if term.type == "ground_clearance":
-            for j, c in enumerate(term.contacts or ()):
-                if c not in contacts:
-                    out.append((("constraints", i, "contacts", j), f"unknown contact '{c}' for robot "
-                                f"'{robot.name}'" + suggest(c, contacts)))
+    """(data path, message) for every unknown name in one point config, in file order of sections."""
+    check = _NameCheck(robot, dict(getattr(config, "postures", None) or {}))  # postures the study solves
+    check.solved_postures()
+    check.motion(config.motion)
+    check.terms(config.criteria, config.constraints)
     if config.post.checks:
         from ..post.options import robot_option_problems
 
-        out += [(("post", "checks") + tuple(sub), message)
-                for sub, message in robot_option_problems(dict(config.post.checks), robot)]
-    return out
+        check.out += [(("post", "checks") + tuple(sub), message)
+                      for sub, message in robot_option_problems(dict(config.post.checks), robot)]
+    return check.out
+
+
+class _NameCheck:
+    """The names one robot defines, and the problems found so far (`out`), one section at a time."""
+
+    def __init__(self, robot, solved: dict):
+        self.robot, self.solved, self.out = robot, solved, []
+        self.joints = list(robot.joint_names)
+        self.contacts = list(robot.contacts)
+        self.postures = list(robot.postures) + [name for name in solved if name not in robot.postures]
+        self.frames = [f.name for f in robot.model.frames]
+
+    def joint(self, path, name):
+        if name not in self.joints:
+            self.out.append((path, f"unknown joint '{name}' for robot '{self.robot.name}'"
+                             + suggest(name, self.joints, listing=False)))
+
+    def frame(self, path, name):
+        if not self.robot.model.existFrame(str(name)):
+            self.out.append((path, f"unknown frame '{name}' for robot '{self.robot.name}'"
+                             + suggest(name, self.frames, listing=False)))
+
+    def contact(self, path, c):
+        if c not in self.contacts:
+            self.out.append((path, f"unknown contact '{c}' for robot '{self.robot.name}'" + suggest(c, self.contacts)))
+
+    def solved_postures(self):
+        """The study-level `postures:` (their base posture, contacts, target frames, fixed joints)."""
+        robot = self.robot
+        for pname, spec in self.solved.items():
+            base = getattr(spec, "from_", None)
+            if base is not None and base not in robot.postures:
+                self.out.append((("postures", pname, "from"), f"unknown posture '{base}' for robot '{robot.name}'"
+                                 + suggest(base, list(robot.postures))))
+            for i, c in enumerate(getattr(spec, "contacts", None) or ()):
+                self.contact(("postures", pname, "contacts", i), c)
+            for i, target in enumerate(getattr(spec, "targets", None) or ()):
+                self.frame(("postures", pname, "targets", i, "frame"), target.frame)
+            for name in getattr(spec, "fixed_joints", None) or {}:
+                self.joint(("postures", pname, "fixed_joints", name), name)
+
+    def motion(self, m):
+        """`motion:`: contacts, the initial and final postures, fixed joints, masses, the object."""
+        robot, contacts, out = self.robot, self.contacts, self.out
+        if robot.floating_base and not m.contacts:
+            out.append((("motion", "contacts"), f"robot '{robot.name}' has a floating base: expected at least "
+                        f"one contact fixed to the ground (one of: {', '.join(contacts) or 'none defined'})"))
+        for i, c in enumerate(m.contacts):
+            if c not in contacts:
+                extra = suggest(c, contacts) if contacts else " (this robot defines no contacts)"
+                out.append((("motion", "contacts", i), f"unknown contact '{c}' for robot '{robot.name}'{extra}"))
+        for key in ("initial_posture", "final_posture"):
+            self.posture_ref(key, getattr(m, key))
+        for name in m.fixed_joints:
+            self.joint(("motion", "fixed_joints", name), name)
+        for i, mass in enumerate(m.extra_masses):
+            self.frame(("motion", "extra_masses", i, "frame"), mass.frame)
+        if m.object is not None:
+            from ..errors import FieldError
+            from ..problem.build import check_object_hands
+
+            try:  # names first (with the robot's frames to suggest), then what the hands can hold
+                check_object_hands(robot, list(m.object.hands))
+            except FieldError as exc:
+                out.append((exc.path, exc.message))
+
+    def posture_ref(self, key, value):
+        """motion.initial_posture / final_posture: a posture name, or joints `from` a named one."""
+        robot, postures = self.robot, self.postures
+        if isinstance(value, str):
+            if key == "final_posture" and value in ("initial", "free"):
+                return
+            if value not in postures:
+                choices = postures + (["initial", "free"] if key == "final_posture" else [])
+                extra = suggest(value, choices) if choices else " (this robot defines no postures; use {joints: {...}})"
+                self.out.append((("motion", key), f"unknown posture '{value}' for robot '{robot.name}'{extra}"))
+            return
+        if value.from_ is not None and value.from_ not in postures:
+            extra = suggest(value.from_, postures) if postures else " (this robot defines no postures)"
+            self.out.append((("motion", key, "from"), f"unknown posture '{value.from_}' for robot "
+                             f"'{robot.name}'{extra}"))
+        for name in value.joints:
+            self.joint(("motion", key, "joints", name), name)
+        if value.base is not None and not robot.floating_base:
+            self.out.append((("motion", key, "base"), f"robot '{robot.name}' has a fixed base "
+                             "(expected no base pose)"))
+
+    def terms(self, criteria, constraints):
+        """The frames, joints and contacts criteria and constraints name."""
+        for i, term in enumerate(criteria):
+            if getattr(term, "frame", None) is not None:
+                self.frame(("criteria", i, "frame"), term.frame)
+        for i, term in enumerate(constraints):
+            if getattr(term, "frame", None) is not None:
+                self.frame(("constraints", i, "frame"), term.frame)
+            if term.type == "half_plane" and term.relative_to != "world":
+                self.frame(("constraints", i, "relative_to"), term.relative_to)
+            if term.type == "joint_limits":
+                for name in term.overrides:
+                    self.joint(("constraints", i, "overrides", name), name)
+            if term.type == "ground_clearance":
+                for j, c in enumerate(term.contacts or ()):
+                    self.contact(("constraints", i, "contacts", j), c)
 
 
 def check_robot_names(study: Study, load: Callable | None = None) -> dict:

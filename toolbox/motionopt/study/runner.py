@@ -174,14 +174,7 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
     store = StudyStore(out)
     t0 = time.monotonic()
     with store.driver_lock():
-        states = {p.hash: store.inspect(p.hash) for p in study.points}
-        records = {h: st.summary for h, st in states.items() if st.finished}
-        todo = [p for p in selected if p.hash not in records
-                or (retry_failed and records[p.hash].get("status") in FAILED_STATUSES)]
-        report = RunReport(study.name, out, "", selected, records=dict(records),
-                           skipped=[p.hash for p in selected if p not in todo],
-                           corrupt={h: st.problem for h, st in states.items() if st.kind == "corrupt"
-                                    and h in {p.hash for p in selected}})
+        report, todo = _plan(study, store, out, selected, retry_failed)
         store.write_index(study)
         if isinstance(progress, Progress):
             prog = progress
@@ -195,68 +188,17 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
             report.seconds = time.monotonic() - t0
             return report
         SHUTDOWN.clear()
-        if not (scheduler or dask_local):
-            # no more point processes than points: a single point gets every core (threads of its
-            # per-point evaluations, parallel compiles; `executor.point_env`)
-            workers = min(default_workers() if workers is None else workers, len(todo))
-        elif dask_local:
-            dask_local = min(dask_local, len(todo))
+        workers, dask_local = _pool_size(workers, scheduler, dask_local, len(todo))
         with open_pool(workers, scheduler, dask_local) as pool:
             report.executor = pool.description
             prog.capacity = pool.capacity
             prog.start()
-            pending = list(todo)
-            in_flight: dict = {}
-            tails: dict = {}  # point hash -> LogTail of its solve.log
-            last_table = 0.0
+            drive = _Drive(pool, study, store, out, spec, runner_name, retry_failed, sources, report, prog,
+                           pending=list(todo))
             try:
-                finished: list = []
-                while pending or in_flight:
-                    waiting = {p.hash for p in pending} | {p.hash for p in in_flight.values()}
-                    while pending and len(in_flight) < pool.capacity:
-                        # the first pending point whose warm-start source has finished
-                        point = next((p for p in pending if _ready(p, study, sources, waiting)), None)
-                        if point is None:
-                            break
-                        pending.remove(point)
-                        warm, warm_hash = choose_warm_start(point, study, report.records, sources, out)
-                        src = sources.get(point.index)
-                        task = make_task(study, point, out, spec, runner_name, warm_start=warm,
-                                         warm_start_hash=warm_hash, retry=retry_failed,
-                                         warm_source=study.points[src].hash if src is not None else None)
-                        task["env"] = dict(pool.env or {})
-                        in_flight[pool.executor.submit(execute_point, task)] = point
-                        tails[point.hash] = LogTail(out / point.hash / "solve.log")
-                        prog.started(point)
-                    for point, record in finished:  # after refilling: the running count is current
-                        prog.finished(point, record)
-                    finished = []
-                    done, _ = cf.wait(list(in_flight), timeout=1.0, return_when=cf.FIRST_COMPLETED)
-                    for point in in_flight.values():  # what every running point is doing
-                        prog.point_lines(point, tails[point.hash].new_lines())
-                    prog.tick()
-                    for fut in done:
-                        point = in_flight.pop(fut)
-                        tails.pop(point.hash, None)
-                        record = _outcome(fut, point, store, study)
-                        status = record.get("status")
-                        if status == "busy":
-                            report.busy.append(point.hash)
-                        elif status in STATUSES:
-                            report.records[point.hash] = record
-                            if not record.get("skipped"):
-                                report.ran.append(point.hash)
-                        prog.running -= 1
-                        finished.append((point, record))
-                    if done and time.monotonic() - last_table > TABLE_PERIOD:
-                        store.write_tables()
-                        last_table = time.monotonic()
-                for point, record in finished:
-                    prog.finished(point, record)
+                drive.run()
             except BaseException:
-                kill_all()
-                for fut in in_flight:
-                    fut.cancel()
+                drive.abort()
                 raise
             finally:
                 prog.close()
@@ -264,6 +206,113 @@ def run_study(study: Study, out: str | Path | None = None, *, runner: str | Call
         _comparison_dashboard(study, out, stream)
     report.seconds = time.monotonic() - t0
     return report
+
+
+def _plan(study: Study, store: StudyStore, out: Path, selected: list[Point],
+          retry_failed: bool) -> tuple[RunReport, list[Point]]:
+    """(the report so far, the points to solve): what the store already holds decides, finished
+    points are skipped (failed ones redone with `retry_failed`), corrupt ones are noted and redone."""
+    states = {p.hash: store.inspect(p.hash) for p in study.points}
+    records = {h: st.summary for h, st in states.items() if st.finished}
+    todo = [p for p in selected if p.hash not in records
+            or (retry_failed and records[p.hash].get("status") in FAILED_STATUSES)]
+    report = RunReport(study.name, out, "", selected, records=dict(records),
+                       skipped=[p.hash for p in selected if p not in todo],
+                       corrupt={h: st.problem for h, st in states.items() if st.kind == "corrupt"
+                                and h in {p.hash for p in selected}})
+    return report, todo
+
+
+def _pool_size(workers: int | None, scheduler: str | None, dask_local: int | None,
+               points: int) -> tuple[int | None, int | None]:
+    """(workers, dask_local) for `points` points to solve: never more processes than points."""
+    if not (scheduler or dask_local):
+        # no more point processes than points: a single point gets every core (threads of its
+        # per-point evaluations, parallel compiles; `executor.point_env`)
+        workers = min(default_workers() if workers is None else workers, points)
+    elif dask_local:
+        dask_local = min(dask_local, points)
+    return workers, dask_local
+
+
+@dataclass
+class _Drive:
+    """The driver loop of one run: keeps the pool full with points whose warm-start source is done,
+    shows what every running point does, and records each outcome as it arrives. Its own object so
+    that `run_study` reads as its steps; the order of the loop's steps is the progress display's."""
+
+    pool: object
+    study: Study
+    store: StudyStore
+    out: Path
+    spec: str | bytes
+    runner_name: str
+    retry_failed: bool
+    sources: dict
+    report: RunReport
+    prog: Progress
+    pending: list = field(default_factory=list)
+    in_flight: dict = field(default_factory=dict)
+    tails: dict = field(default_factory=dict)  # point hash -> LogTail of its solve.log
+
+    def run(self) -> None:
+        last_table = 0.0
+        finished: list = []
+        while self.pending or self.in_flight:
+            self.fill()
+            for point, record in finished:  # after refilling: the running count is current
+                self.prog.finished(point, record)
+            done, _ = cf.wait(list(self.in_flight), timeout=1.0, return_when=cf.FIRST_COMPLETED)
+            for point in self.in_flight.values():  # what every running point is doing
+                self.prog.point_lines(point, self.tails[point.hash].new_lines())
+            self.prog.tick()
+            finished = [self.collect(fut) for fut in done]
+            if done and time.monotonic() - last_table > TABLE_PERIOD:
+                self.store.write_tables()
+                last_table = time.monotonic()
+        for point, record in finished:
+            self.prog.finished(point, record)
+
+    def fill(self) -> None:
+        """Submit pending points while the pool has room, each once its warm-start source is done."""
+        study = self.study
+        waiting = {p.hash for p in self.pending} | {p.hash for p in self.in_flight.values()}
+        while self.pending and len(self.in_flight) < self.pool.capacity:
+            # the first pending point whose warm-start source has finished
+            point = next((p for p in self.pending if _ready(p, study, self.sources, waiting)), None)
+            if point is None:
+                break
+            self.pending.remove(point)
+            warm, warm_hash = choose_warm_start(point, study, self.report.records, self.sources, self.out)
+            src = self.sources.get(point.index)
+            task = make_task(study, point, self.out, self.spec, self.runner_name, warm_start=warm,
+                             warm_start_hash=warm_hash, retry=self.retry_failed,
+                             warm_source=study.points[src].hash if src is not None else None)
+            task["env"] = dict(self.pool.env or {})
+            self.in_flight[self.pool.executor.submit(execute_point, task)] = point
+            self.tails[point.hash] = LogTail(self.out / point.hash / "solve.log")
+            self.prog.started(point)
+
+    def collect(self, fut) -> tuple[Point, dict]:
+        """(point, record) of a finished future, recorded in the report."""
+        point = self.in_flight.pop(fut)
+        self.tails.pop(point.hash, None)
+        record = _outcome(fut, point, self.store, self.study)
+        status = record.get("status")
+        if status == "busy":
+            self.report.busy.append(point.hash)
+        elif status in STATUSES:
+            self.report.records[point.hash] = record
+            if not record.get("skipped"):
+                self.report.ran.append(point.hash)
+        self.prog.running -= 1
+        return point, record
+
+    def abort(self) -> None:
+        """Interrupted or failed: stop the point processes and cancel what was not started."""
+        kill_all()
+        for fut in self.in_flight:
+            fut.cancel()
 
 
 class LogTail:
