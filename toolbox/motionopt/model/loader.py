@@ -158,8 +158,6 @@ def _check_model_file(doc: Located, path: tuple, file: Path, what: str) -> Path:
 
 def load_robot(name_or_path: str | Path) -> RobotModel:
     """Load a robot folder (or its robot.yaml, or a name under models/) and validate it."""
-    import pinocchio as pin
-
     robot_dir = resolve_robot_dir(name_or_path)
     doc = load_yaml(robot_dir / "robot.yaml", what="robot file")
     spec = _check_keys(doc, (), doc.data if doc.data is not None else {}, _TOP_KEYS, "robot file")
@@ -167,6 +165,35 @@ def load_robot(name_or_path: str | Path) -> RobotModel:
         if required not in spec:
             raise doc.error((), f"missing required field '{required}'")
     _text(doc, ("name",), spec["name"], "name")
+
+    urdf, package_dirs, base, full = _load_urdf(doc, spec, robot_dir)
+    srdf, srdf_postures = _load_srdf(doc, spec, robot_dir, full)
+    model, locked = _lock_joints(doc, spec.get("locked_joints") or {}, full)
+    model.name = str(spec["name"])
+    joint_names, q_index, v_index = _actuated_joints(doc, model)
+
+    actuators = _load_actuators(doc, spec, model, joint_names, v_index)
+    contacts = _load_contacts(doc, spec.get("contacts") or {}, model)
+    postures = _load_postures(doc, spec.get("postures") or {}, model, full, srdf_postures,
+                              joint_names, q_index)
+
+    return RobotModel(
+        name=str(spec["name"]), source=robot_dir, urdf=urdf, package_dirs=tuple(package_dirs),
+        model=model, floating_base=(base == "free-flyer"), joint_names=tuple(joint_names),
+        q_index=q_index, v_index=v_index,
+        lower=np.array(model.lowerPositionLimit[q_index]),
+        upper=np.array(model.upperPositionLimit[q_index]),
+        actuators=actuators, contacts=contacts, locked_joints={k: float(v) for k, v in locked.items()},
+        postures=postures, srdf=srdf,
+        joint_types=tuple((spec["joints"][j] or {}).get("type") for j in joint_names),
+        controller=_load_controller(doc, spec),
+    )
+
+
+def _load_urdf(doc, spec, robot_dir: Path):
+    """(URDF path, package dirs, base kind, full Pinocchio model): the URDF parsed with the base
+    the file asks for; Pinocchio's own complaint (printed on stderr) becomes the message."""
+    import pinocchio as pin
 
     urdf = _check_model_file(doc, ("urdf",), _resolve_source(doc, ("urdf",), spec["urdf"], robot_dir), "URDF")
     package_dirs = []
@@ -190,23 +217,32 @@ def load_robot(name_or_path: str | Path) -> RobotModel:
             error = exc
     if error is not None:
         raise doc.error(("urdf",), f"cannot parse URDF {urdf.name}: {_native_detail(printed, error)}")
+    return urdf, package_dirs, base, full
 
-    # Postures from the SRDF, in the full model (before locking).
-    srdf_postures, srdf = {}, None
-    if "srdf" in spec:
-        srdf = _check_model_file(doc, ("srdf",), _resolve_source(doc, ("srdf",), spec["srdf"], robot_dir), "SRDF")
-        with native_stderr() as printed:
-            try:
-                pin.loadReferenceConfigurations(full, str(srdf), False)
-                error = None
-            except Exception as exc:  # malformed XML, unknown joints: RuntimeError with its text
-                error = exc
-        if error is not None:
-            raise doc.error(("srdf",), f"cannot read SRDF {srdf.name}: {_native_detail(printed, error)}")
-        srdf_postures = {e.key(): np.array(e.data()) for e in full.referenceConfigurations}
 
-    # Locked joints.
-    locked = spec.get("locked_joints") or {}
+def _load_srdf(doc, spec, robot_dir: Path, full) -> tuple[Path | None, dict]:
+    """(SRDF path or None, its postures): read in the full model, before any joint is locked."""
+    import pinocchio as pin
+
+    if "srdf" not in spec:
+        return None, {}
+    srdf = _check_model_file(doc, ("srdf",), _resolve_source(doc, ("srdf",), spec["srdf"], robot_dir), "SRDF")
+    with native_stderr() as printed:
+        try:
+            pin.loadReferenceConfigurations(full, str(srdf), False)
+            error = None
+        except Exception as exc:  # malformed XML, unknown joints: RuntimeError with its text
+            error = exc
+    if error is not None:
+        raise doc.error(("srdf",), f"cannot read SRDF {srdf.name}: {_native_detail(printed, error)}")
+    return srdf, {e.key(): np.array(e.data()) for e in full.referenceConfigurations}
+
+
+def _lock_joints(doc, locked, full) -> tuple:
+    """(reduced model, the `locked_joints` mapping): each 1-dof joint fixed at its value, within
+    its limits; the full model itself when nothing is locked."""
+    import pinocchio as pin
+
     if not isinstance(locked, dict):
         raise doc.error(("locked_joints",), "must be a mapping joint -> value [rad or m]")
     q_lock = pin.neutral(full)
@@ -227,9 +263,12 @@ def load_robot(name_or_path: str | Path) -> RobotModel:
         q_lock[idx] = value
         lock_ids.append(jid)
     model = pin.buildReducedModel(full, lock_ids, q_lock) if lock_ids else full
-    model.name = str(spec["name"])
+    return model, locked
 
-    # Actuated joints: every 1-dof joint of the reduced model (base excluded).
+
+def _actuated_joints(doc, model) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """(names, q indices, v indices) of the actuated joints: every 1-dof joint of the reduced
+    model (base excluded); any other joint kind is refused."""
     joint_names, q_index, v_index = [], [], []
     for jid in range(1, model.njoints):
         joint = model.joints[jid]
@@ -241,25 +280,7 @@ def load_robot(name_or_path: str | Path) -> RobotModel:
         joint_names.append(model.names[jid])
         q_index.append(joint.idx_q)
         v_index.append(joint.idx_v)
-    q_index = np.array(q_index, dtype=int)
-    v_index = np.array(v_index, dtype=int)
-
-    actuators = _load_actuators(doc, spec, model, joint_names, v_index)
-    contacts = _load_contacts(doc, spec.get("contacts") or {}, model)
-    postures = _load_postures(doc, spec.get("postures") or {}, model, full, srdf_postures,
-                              joint_names, q_index)
-
-    return RobotModel(
-        name=str(spec["name"]), source=robot_dir, urdf=urdf, package_dirs=tuple(package_dirs),
-        model=model, floating_base=(base == "free-flyer"), joint_names=tuple(joint_names),
-        q_index=q_index, v_index=v_index,
-        lower=np.array(model.lowerPositionLimit[q_index]),
-        upper=np.array(model.upperPositionLimit[q_index]),
-        actuators=actuators, contacts=contacts, locked_joints={k: float(v) for k, v in locked.items()},
-        postures=postures, srdf=srdf,
-        joint_types=tuple((spec["joints"][j] or {}).get("type") for j in joint_names),
-        controller=_load_controller(doc, spec),
-    )
+    return joint_names, np.array(q_index, dtype=int), np.array(v_index, dtype=int)
 
 
 def _load_controller(doc, spec) -> Section:
