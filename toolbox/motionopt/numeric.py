@@ -254,6 +254,48 @@ def zero_moment_point(world_wrenches: list[tuple[np.ndarray, np.ndarray]], heigh
     return np.array([(height * F[0] - M[1]) / F[2], (M[0] + height * F[1]) / F[2], height])
 
 
+def _support_frame(robot: RobotModel, data, support, support_placement, qj):
+    """(frame id, placement) of the support contact a floating base follows: where it is at the
+    first sample with the base at the origin unless given; (None, placement) for a fixed base."""
+    if not robot.floating_base:
+        return None, support_placement
+    import pinocchio as pin
+
+    if support is None:
+        raise ValueError("a floating-base motion needs a support contact")
+    fid = robot.contacts[support].frame_id
+    if support_placement is None:
+        q0 = robot.configuration(qj[0])
+        pin.framesForwardKinematics(robot.model, data, q0)
+        support_placement = data.oMf[fid].copy()
+    return fid, support_placement
+
+
+def _state_at(robot: RobotModel, data, fid, support_placement, qj, vj, aj):
+    """Full (q, v, a) of one sample: the base from the support held at rest, or the fixed base."""
+    if robot.floating_base:
+        return support_base_state(robot, fid, support_placement, qj, vj, aj, data=data)
+    model = robot.model
+    q = robot.configuration(qj)
+    v = np.zeros(model.nv); v[robot.v_index] = vj
+    a = np.zeros(model.nv); a[robot.v_index] = aj
+    return q, v, a
+
+
+def _torque_and_wrenches(robot: RobotModel, data, q, v, a, support, others: dict):
+    """(joint torques without friction, contact -> wrench) of one sample: the support's wrench
+    solved from the floating base's equations, the others' (closed chains) as given."""
+    import pinocchio as pin
+
+    if support is not None and robot.floating_base:
+        w_s, tau = support_wrench(robot, q, v, a, support, others, data=data)
+        return tau, {support: w_s, **others}
+    model = robot.model
+    tau = np.array(pin.rnea(model, data, q, v, a, contact_fext(robot, data, others))
+                   if others else pin.rnea(model, data, q, v, a))[robot.v_index]
+    return tau, dict(others)
+
+
 def reference_from_joint_motion(
     robot: RobotModel,
     t: np.ndarray,
@@ -283,14 +325,7 @@ def reference_from_joint_motion(
     n_t = len(t)
     other_wrenches = other_wrenches or {}
     act = robot.actuators
-    if robot.floating_base:
-        if support is None:
-            raise ValueError("a floating-base motion needs a support contact")
-        fid = robot.contacts[support].frame_id
-        if support_placement is None:
-            q0 = robot.configuration(qj[0])
-            pin.framesForwardKinematics(model, data, q0)
-            support_placement = data.oMf[fid].copy()
+    fid, support_placement = _support_frame(robot, data, support, support_placement, qj)
     out = {k: np.zeros((n_t, w)) for k, w in (("base_pose", 7), ("base_twist", 6), ("base_acc", 6),
                                               ("tau", robot.n_joints), ("tau_friction", robot.n_joints),
                                               ("com", 3), ("zmp", 3))}
@@ -301,20 +336,9 @@ def reference_from_joint_motion(
         wrench_out.pop(g)
         cop_out.pop(g)
     for k in range(n_t):
-        if robot.floating_base:
-            q, v, a = support_base_state(robot, fid, support_placement, qj[k], vj[k], aj[k], data=data)
-        else:
-            q = robot.configuration(qj[k])
-            v = np.zeros(model.nv); v[robot.v_index] = vj[k]
-            a = np.zeros(model.nv); a[robot.v_index] = aj[k]
+        q, v, a = _state_at(robot, data, fid, support_placement, qj[k], vj[k], aj[k])
         others = {c: w[k] for c, w in other_wrenches.items()}
-        if support is not None and robot.floating_base:
-            w_s, tau = support_wrench(robot, q, v, a, support, others, data=data)
-            wrenches = {support: w_s, **others}
-        else:
-            tau = np.array(pin.rnea(model, data, q, v, a, contact_fext(robot, data, others))
-                           if others else pin.rnea(model, data, q, v, a))[robot.v_index]
-            wrenches = dict(others)
+        tau, wrenches = _torque_and_wrenches(robot, data, q, v, a, support, others)
         fric = friction_torque(vj[k], act.u_v, act.u_d, c_r) if friction else np.zeros(robot.n_joints)
         pin.framesForwardKinematics(model, data, q)
         world = []

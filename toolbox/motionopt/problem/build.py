@@ -136,15 +136,8 @@ def _level(placement, z_surf: float):
     return pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), p)
 
 
-def build_problem(config: dict, *, base_dir: Path | None = None,
-                  robot: RobotModel | None = None) -> MotionProblem:
-    """Resolve robot, contacts, postures, layout and terms of a study point."""
-    import pinocchio as pin
-
-    motion = config["motion"]
-    disc = config["discretization"]
-    robot = _robot_with_masses(config, base_dir, robot)
-
+def _motion_contacts(robot: RobotModel, motion: dict) -> list:
+    """motion.contacts, each a contact of the robot, listed once; at least one for a floating base."""
     contacts = list(motion.get("contacts") or [])
     for k, c in enumerate(contacts):
         if c not in robot.contacts:
@@ -154,12 +147,25 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
         raise FieldError(("motion", "contacts"), "a floating-base robot needs at least one contact")
     if len(set(contacts)) != len(contacts):
         raise FieldError(("motion", "contacts"), "a contact is listed twice")
+    return contacts
+
+
+def _joint_lookup(robot: RobotModel):
+    """joint_of(name, path) -> the joint's index, or a FieldError at `path` naming the closest."""
 
     def joint_of(name, path):
         if name not in robot.joint_names:
             extra = did_you_mean(str(name), robot.joint_names)
             raise FieldError(path, f"unknown joint '{name}' for robot '{robot.name}'{extra}")
         return robot.joint_names.index(name)
+
+    return joint_of
+
+
+def _initial_posture(robot: RobotModel, motion: dict, contacts: list, joint_of):
+    """(q_init, contact placements): the initial posture, a floating base placed so the support
+    sole lies flat on the ground z = 0 where the posture puts it (that defines the world)."""
+    import pinocchio as pin
 
     init_spec = motion.get("initial_posture") or (next(iter(robot.postures)) if robot.postures else
                                                   {"joints": {}})
@@ -171,18 +177,68 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
         pin.framesForwardKinematics(robot.model, data, q_init)
         oMs = _level(data.oMf[support.frame_id], support.sole.z_surf)
         q_init = base_from_support(robot, q_init, support.frame_id, oMs)
-    placements = world_placements(robot, q_init, tuple(contacts))
+    return q_init, world_placements(robot, q_init, tuple(contacts))
 
-    final_spec = motion.get("final_posture", "initial")
+
+def _final_posture(robot: RobotModel, final_spec, contacts: list, placements: dict, q_init, joint_of):
+    """q_final: the initial posture for 'initial' and 'free' (a guess), else the named or given
+    posture with a floating base on the support where it stands."""
     if final_spec == "initial":
-        q_final = q_init.copy()
-    elif final_spec == "free":
-        q_final = q_init.copy()
-    else:
-        q_final = _posture(robot, final_spec, ("motion", "final_posture"), joint_of)
-        if robot.floating_base:
-            q_final = base_from_support(robot, q_final, robot.contacts[contacts[0]].frame_id,
-                                         placements[contacts[0]])
+        return q_init.copy()
+    if final_spec == "free":
+        return q_init.copy()
+    q_final = _posture(robot, final_spec, ("motion", "final_posture"), joint_of)
+    if robot.floating_base:
+        q_final = base_from_support(robot, q_final, robot.contacts[contacts[0]].frame_id,
+                                     placements[contacts[0]])
+    return q_final
+
+
+def _terms(config: dict, ctx) -> Terms:
+    """The criteria and enabled constraints of the study, then the closure blocks; at least one
+    criterion."""
+    terms = Terms()
+    for k, spec in enumerate(config.get("criteria") or []):
+        kind = spec.get("type")
+        if kind not in CRITERIA:
+            raise FieldError(("criteria", k, "type"), _unknown(kind, CRITERIA, "criterion"))
+        CRITERIA[kind](spec, ctx, ("criteria", k), terms)
+    for k, spec in enumerate(config.get("constraints") or []):
+        if not spec.get("enabled", True):
+            continue
+        kind = spec.get("type")
+        if kind not in CONSTRAINTS:
+            raise FieldError(("constraints", k, "type"), _unknown(kind, CONSTRAINTS, "constraint"))
+        CONSTRAINTS[kind](spec, ctx, ("constraints", k), terms)
+    closure_blocks(ctx, terms)
+    if not (terms.integrands or terms.endpoints or terms.time_costs):
+        raise FieldError(("criteria",), "no criterion: give at least one (e.g. {type: energy})")
+    return terms
+
+
+def _check_end_postures(robot: RobotModel, q_init, q_final, final_spec, lo, hi) -> None:
+    """The initial posture, and a given final one, within the joint bounds (to 1e-6)."""
+    for j in range(robot.n_joints):
+        for which, q in (("initial", q_init), ("final", q_final)):
+            v = q[robot.q_index[j]]
+            if not lo[j] - 1e-6 <= v <= hi[j] + 1e-6 and not (which == "final" and final_spec == "free"):
+                field = "initial_posture" if which == "initial" else "final_posture"
+                raise FieldError(("motion", field), f"joint '{robot.joint_names[j]}' = {v:g} is outside "
+                                 f"its limits [{lo[j]:g}, {hi[j]:g}]")
+
+
+def build_problem(config: dict, *, base_dir: Path | None = None,
+                  robot: RobotModel | None = None) -> MotionProblem:
+    """Resolve robot, contacts, postures, layout and terms of a study point."""
+    motion = config["motion"]
+    disc = config["discretization"]
+    robot = _robot_with_masses(config, base_dir, robot)
+
+    contacts = _motion_contacts(robot, motion)
+    joint_of = _joint_lookup(robot)
+    q_init, placements = _initial_posture(robot, motion, contacts, joint_of)
+    final_spec = motion.get("final_posture", "initial")
+    q_final = _final_posture(robot, final_spec, contacts, placements, q_init, joint_of)
 
     fixed = {}
     for name, value in (motion.get("fixed_joints") or {}).items():
@@ -224,31 +280,9 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     )
 
     ctx = _Context(robot, setup, bool(disc.get("convex_hull_limits", True)), q_init, q_final, config)
-    terms = Terms()
-    for k, spec in enumerate(config.get("criteria") or []):
-        kind = spec.get("type")
-        if kind not in CRITERIA:
-            raise FieldError(("criteria", k, "type"), _unknown(kind, CRITERIA, "criterion"))
-        CRITERIA[kind](spec, ctx, ("criteria", k), terms)
-    for k, spec in enumerate(config.get("constraints") or []):
-        if not spec.get("enabled", True):
-            continue
-        kind = spec.get("type")
-        if kind not in CONSTRAINTS:
-            raise FieldError(("constraints", k, "type"), _unknown(kind, CONSTRAINTS, "constraint"))
-        CONSTRAINTS[kind](spec, ctx, ("constraints", k), terms)
-    closure_blocks(ctx, terms)
-    if not (terms.integrands or terms.endpoints or terms.time_costs):
-        raise FieldError(("criteria",), "no criterion: give at least one (e.g. {type: energy})")
-
+    terms = _terms(config, ctx)
     lo, hi = ctx.joint_bounds
-    for j in range(robot.n_joints):
-        for which, q in (("initial", q_init), ("final", q_final)):
-            v = q[robot.q_index[j]]
-            if not lo[j] - 1e-6 <= v <= hi[j] + 1e-6 and not (which == "final" and final_spec == "free"):
-                field = "initial_posture" if which == "initial" else "final_posture"
-                raise FieldError(("motion", field), f"joint '{robot.joint_names[j]}' = {v:g} is outside "
-                                 f"its limits [{lo[j]:g}, {hi[j]:g}]")
+    _check_end_postures(robot, q_init, q_final, final_spec, lo, hi)
     bounds = tuple(float(b) for b in motion.get("duration_bounds") or (0.1, 10.0))  # null: fixed time
     return MotionProblem(config=config, setup=setup, spline=spline, wrench_spline=wrench_spline,
                          layout=layout, terms=terms, initial_q=q_init, final_q=q_final,

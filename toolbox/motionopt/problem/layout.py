@@ -98,63 +98,12 @@ def build_layout(
     """
     driven = dict(driven or {})
     n_j = len(joint_names)
-    n_tie = min(degree, rest_order) + 1
-    # Union-find over entries (i, j) -> representative; constants stored per representative.
-    parent = list(range(n_coef * n_j))
-
-    def find(a):
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    def tie(a, b):
-        ra, rb = find(a), find(b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-
+    ties = _Ties(n_coef * n_j)
     idx = lambda i, j: i * n_j + j  # noqa: E731
-    for j in range(n_j):
-        if j in driven:
-            continue
-        if rest_start:
-            for i in range(1, n_tie):
-                tie(idx(0, j), idx(i, j))
-        if rest_end:
-            for i in range(1, n_tie):
-                tie(idx(n_coef - 1, j), idx(n_coef - 1 - i, j))
-        if isinstance(final, str) and final == "initial":
-            tie(idx(0, j), idx(n_coef - 1, j))
-    const: dict[int, float] = {}
-
-    def fix(a, value):
-        r = find(a)
-        if r in const and abs(const[r] - value) > 1e-12:
-            raise ValueError("conflicting fixed values for tied coefficients")
-        const[r] = float(value)
-
-    for j in range(n_j):
-        if j in driven:
-            for i in range(n_coef):
-                fix(idx(i, j), driven[j])
-            continue
-        if initial is not None:
-            fix(idx(0, j), initial[j])
-        if final is not None and not isinstance(final, str):
-            fix(idx(n_coef - 1, j), final[j])
-        if j in fixed:
-            for i in range(n_coef):
-                fix(idx(i, j), fixed[j])
-    reps = sorted({find(a) for a in range(n_coef * n_j)} - set(const))
-    col = {r: k for k, r in enumerate(reps)}
-    P = np.zeros((n_coef * n_j, len(reps)))
-    c0 = np.zeros(n_coef * n_j)
-    for a in range(n_coef * n_j):
-        r = find(a)
-        if r in const:
-            c0[a] = const[r]
-        else:
-            P[a, col[r]] = 1.0
+    _tie_rests_and_ends(ties, idx, n_coef, n_j, min(degree, rest_order) + 1, final, rest_start, rest_end,
+                        driven)
+    _fix_values(ties, idx, n_coef, n_j, initial, final, fixed, driven)
+    reps, P, c0 = ties.projection()
     names = [f"c[{r // n_j}]:{joint_names[r % n_j]}" for r in reps]
     for c in wrench_contacts:
         names += [f"w[{i}]:{c}:{comp}" for i in range(n_wrench_coef)
@@ -164,3 +113,79 @@ def build_layout(
     return Layout(n_coef=n_coef, n_joints=n_j, P=P, c0=c0, n_joint_vars=len(reps),
                   wrench_contacts=tuple(wrench_contacts), n_wrench_coef=n_wrench_coef,
                   free_time=free_time, var_names=tuple(names), wrench_scale=float(wrench_scale))
+
+
+class _Ties:
+    """Union-find over the coefficient entries (i, j) -> representative, with the constant each
+    fixed representative holds: coefficients tied together are one variable, or one value."""
+
+    def __init__(self, n: int):
+        self.parent = list(range(n))
+        self.const: dict[int, float] = {}
+
+    def find(self, a):
+        parent = self.parent
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    def tie(self, a, b):
+        ra, rb = self.find(a), self.find(b)
+        if ra != rb:
+            self.parent[max(ra, rb)] = min(ra, rb)
+
+    def fix(self, a, value):
+        r = self.find(a)
+        if r in self.const and abs(self.const[r] - value) > 1e-12:
+            raise ValueError("conflicting fixed values for tied coefficients")
+        self.const[r] = float(value)
+
+    def projection(self):
+        """(free representatives, P, c0): coefficients = P @ x + c0 over the free ones."""
+        n, const = len(self.parent), self.const
+        reps = sorted({self.find(a) for a in range(n)} - set(const))
+        col = {r: k for k, r in enumerate(reps)}
+        P = np.zeros((n, len(reps)))
+        c0 = np.zeros(n)
+        for a in range(n):
+            r = self.find(a)
+            if r in const:
+                c0[a] = const[r]
+            else:
+                P[a, col[r]] = 1.0
+        return reps, P, c0
+
+
+def _tie_rests_and_ends(ties: _Ties, idx, n_coef: int, n_j: int, n_tie: int, final, rest_start: bool,
+                        rest_end: bool, driven: dict) -> None:
+    """Rest at an end: its first `n_tie` coefficients equal (zero velocity, and acceleration);
+    final 'initial': the last coefficient is the first. Driven joints get no tie."""
+    for j in range(n_j):
+        if j in driven:
+            continue
+        if rest_start:
+            for i in range(1, n_tie):
+                ties.tie(idx(0, j), idx(i, j))
+        if rest_end:
+            for i in range(1, n_tie):
+                ties.tie(idx(n_coef - 1, j), idx(n_coef - 1 - i, j))
+        if isinstance(final, str) and final == "initial":
+            ties.tie(idx(0, j), idx(n_coef - 1, j))
+
+
+def _fix_values(ties: _Ties, idx, n_coef: int, n_j: int, initial, final, fixed: dict, driven: dict) -> None:
+    """The held values: driven joints at their placeholder, the initial and final postures, the
+    fixed joints over the whole motion (a conflict between tied coefficients is a ValueError)."""
+    for j in range(n_j):
+        if j in driven:
+            for i in range(n_coef):
+                ties.fix(idx(i, j), driven[j])
+            continue
+        if initial is not None:
+            ties.fix(idx(0, j), initial[j])
+        if final is not None and not isinstance(final, str):
+            ties.fix(idx(n_coef - 1, j), final[j])
+        if j in fixed:
+            for i in range(n_coef):
+                ties.fix(idx(i, j), fixed[j])

@@ -301,10 +301,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     """Play RESULT on the plant (nominal, then each robustness variant); write simulate.json and
     simulated.npz into its folder (or `out_dir`); return simulate.json's content. `names`,
     `given`: how errors in `settings` name them (`check_settings`)."""
-    from ..export.tables import write_json
     from .params import robot_for_plant
-    from .record import simulated_reference
-    from .variants import describe
 
     started = time.perf_counter()
     settings = settings_from(settings)
@@ -315,15 +312,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     robot = robot_for_plant(inputs.plant, source=str(result))
     if list(robot.joint_names) != list(inputs.reference.joint_names):
         raise UserError("the reference's joints are not the robot's", source=str(result))
-    kind = settings["source"]
-    chosen = Path(fmu) if fmu else None
-    if chosen is None and kind in ("auto", "fmu"):
-        chosen = inputs.fmus[0] if inputs.fmus else None
-        if kind == "fmu" and chosen is None:
-            raise UserError("source: fmu, but the result has no exported FMU (exports.formats: "
-                            "[fmu2] or fmu3)", source=str(result))
-    if kind == "reference":
-        chosen = None
+    chosen = _chosen_fmu(settings["source"], fmu, inputs, result)
     say = progress if progress is not None else sys.stderr
     what = f"FMU {chosen.name}" if chosen else "reference (no FMU)"
     print(f"simulate {inputs.label}: {inputs.reference.duration:.2f} s motion + {settings['hold']:g} s "
@@ -337,12 +326,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     robustness = []
     for name in settings["robustness"]:
         _, m, _ = play(inputs, robot, settings, variant=name, fmu=chosen, progress=say, controller=controller)
-        robustness.append({"name": name, "description": describe(name), "verdict": m["verdict"],
-                           "passed": m["passed"], "failures": m["failures"],
-                           "fall_time": (m["fall"] or {}).get("time"),
-                           "tracking_max": m["tracking"]["max"], "servo_max": m["servo"]["max"],
-                           "offset_max": m["servo"]["offset_max"],
-                           "saturation_fraction": m["saturation"]["fraction_any"]})
+        robustness.append(_variant_entry(name, m))
         print(f"simulate {inputs.label}: {name}: {m['verdict']}", file=say, flush=True)
     report = {
         "format": SIMULATE_FORMAT,
@@ -368,18 +352,53 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
         "wall_seconds": round(time.perf_counter() - started, 3),
     }
     if save:
-        rate = settings.get("record_rate")
-        every = 1
-        if rate:
-            every = max(1, int(round(float(settings["control_rate"]) / float(rate))))
-        sim = simulated_reference(trace, robot, every=every,
-                                  meta={"reference": str(result), "verdict": nominal["verdict"],
-                                        "passed": nominal["passed"], "plant": report["plant"],
-                                        "controller_rate": float(settings["control_rate"]),
-                                        "joint_units": inputs.reference.meta.get("joint_units")})
-        sim.save(out / "simulated.npz")
-        write_json(out / "simulate.json", report)
+        _save(out, report, trace, robot, settings, result, inputs)
     return report
+
+
+def _chosen_fmu(kind: str, fmu, inputs, result) -> Path | None:
+    """The FMU played as the reference source (`simulate.source`), or None for the reference
+    itself: the one given, else the result's first exported FMU ('auto', 'fmu')."""
+    chosen = Path(fmu) if fmu else None
+    if chosen is None and kind in ("auto", "fmu"):
+        chosen = inputs.fmus[0] if inputs.fmus else None
+        if kind == "fmu" and chosen is None:
+            raise UserError("source: fmu, but the result has no exported FMU (exports.formats: "
+                            "[fmu2] or fmu3)", source=str(result))
+    if kind == "reference":
+        chosen = None
+    return chosen
+
+
+def _variant_entry(name: str, m: dict) -> dict:
+    """simulate.json's line of one robustness variant, from its metrics `m`."""
+    from .variants import describe
+
+    return {"name": name, "description": describe(name), "verdict": m["verdict"],
+            "passed": m["passed"], "failures": m["failures"],
+            "fall_time": (m["fall"] or {}).get("time"),
+            "tracking_max": m["tracking"]["max"], "servo_max": m["servo"]["max"],
+            "offset_max": m["servo"]["offset_max"],
+            "saturation_fraction": m["saturation"]["fraction_any"]}
+
+
+def _save(out: Path, report: dict, trace, robot, settings: dict, result, inputs) -> None:
+    """simulated.npz (the nominal trace at `record_rate`) and simulate.json, into `out`."""
+    from ..export.tables import write_json
+    from .record import simulated_reference
+
+    nominal = report["nominal"]
+    rate = settings.get("record_rate")
+    every = 1
+    if rate:
+        every = max(1, int(round(float(settings["control_rate"]) / float(rate))))
+    sim = simulated_reference(trace, robot, every=every,
+                              meta={"reference": str(result), "verdict": nominal["verdict"],
+                                    "passed": nominal["passed"], "plant": report["plant"],
+                                    "controller_rate": float(settings["control_rate"]),
+                                    "joint_units": inputs.reference.meta.get("joint_units")})
+    sim.save(out / "simulated.npz")
+    write_json(out / "simulate.json", report)
 
 
 def _stabilizer_report(controller, joint_pd, nominal: dict) -> dict:
