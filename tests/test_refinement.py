@@ -74,7 +74,9 @@ def test_continuation_on_c_r_ends_on_the_stiff_problem():
 
 def test_continuation_stages_start_from_the_previous_stage(monkeypatch):
     """Every stage after the first, and the final solve at c_r, is warm: it receives the previous
-    stage's outcome (x and multipliers), and its c_r is the next value of the schedule."""
+    stage's outcome (x and multipliers), and its c_r is the next value of the schedule. A warm
+    final solve that fails is solved again from the stage's x alone (whether it fails depends on
+    round-off: with one-thread BLAS, as the CLI runs, this one does), and that solve counts too."""
     import motionopt.solve as solve_module
 
     calls = []
@@ -89,10 +91,12 @@ def test_continuation_stages_start_from_the_previous_stage(monkeypatch):
     config = study_config("mini_kick", **{"discretization.refinement": {"enabled": False}})
     config["friction"]["continuation"] = [3.0, 10.0]
     out, _, _, _ = optimize(build_problem(config), solver=dict(config["solver"]))
-    assert [c[0] for c in calls] == [3.0, 10.0, None]
+    assert [c[0] for c in calls][:3] == [3.0, 10.0, None] and len(calls) in (3, 4)
     assert calls[0][1] is None
     assert calls[1][1] is calls[0][2] and calls[2][1] is calls[1][2]
-    assert all(c[2].converged for c in calls)
+    if len(calls) == 4:  # the warm final solve failed: again from the stage's x, not warm
+        assert not calls[2][2].converged and calls[3][0] is None and calls[3][1] is None
+    assert calls[0][2].converged and calls[1][2].converged and calls[-1][2].converged
     assert out.iterations == sum(c[3] for c in calls)  # the summary counts every stage
     assert out.timing["solve_iterations"] == [c[3] for c in calls]
 
