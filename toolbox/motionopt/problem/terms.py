@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import FieldError
 from ..model.robot import Sole
-from ..study.schema import GRID_FACTOR
+from ..study.values import GRID_FACTOR
 
 INF = np.inf
 

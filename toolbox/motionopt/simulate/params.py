@@ -16,7 +16,6 @@ import numpy as np
 from ..errors import UserError
 
 PLANT_FORMAT = "motionopt.plant/1"
-PLANT_FILE = "plant.json"  # inside an FMU: resources/plant.json
 _ACTUATOR_FIELDS = ("u_v", "u_d", "R", "K_em", "u_max", "qd_max")
 DEFAULT_C_R = 100.0
 
@@ -115,8 +114,8 @@ def robot_for_plant(section: dict, source: str = "plant section"):
 
 
 def payload(section: dict):
-    """(extra masses, carried object) of a plant section as `simulate.plant` values."""
-    from .plant import CarriedObject, ExtraMass
+    """(extra masses, carried object) of a plant section as `simulate.payload` values."""
+    from .payload import CarriedObject, ExtraMass
 
     masses = tuple(ExtraMass(frame=m["frame"], mass=float(m["mass"]),
                              offset=tuple(float(x) for x in m.get("offset", (0, 0, 0))))

@@ -48,14 +48,14 @@ class Inputs:
 
 
 def check_settings(settings: dict, names: dict | None = None, given=()) -> None:
-    """The settings' numbers, variant names and clock (simulate.master.clock_problems) before
+    """The settings' numbers, variant names and clock (simulate.options.clock_problems) before
     anything is read or built: the study's own values were checked when it loaded, command-line
     overrides were not. `names`: how errors name each setting (the CLI's options; default the
     study's fields); `given`: the settings set on the command line, named first when two clash."""
     import math
 
-    from .master import STUDY_NAMES, clock_problems
-    from .variants import VARIANTS
+    from .choices import VARIANTS
+    from .options import STUDY_NAMES, clock_problems
 
     names = {**STUDY_NAMES, **(names or {})}
     for key in ("plant_step", "control_rate", "settle", "hold"):
@@ -79,10 +79,10 @@ def check_settings(settings: dict, names: dict | None = None, given=()) -> None:
 
 
 def check_steps(settings: dict, duration: float, names: dict | None = None, given=()) -> None:
-    """The clock over settle + `duration` + hold within its bounds (simulate.master.span_problems)
+    """The clock over settle + `duration` + hold within its bounds (simulate.options.span_problems)
     before the plant is built: a --plant-step of 1e-12 s or a --control-rate of 1e-6 Hz would never
     end. `names`, `given` as for `check_settings`."""
-    from .master import STUDY_NAMES, span_problems
+    from .options import STUDY_NAMES, span_problems
 
     names = {**STUDY_NAMES, **(names or {})}
     span = float(settings["settle"]) + float(duration) + float(settings["hold"])
@@ -104,7 +104,7 @@ def settings_from(section: dict | None, **overrides) -> dict:
 # ---- inputs ----------------------------------------------------------------------------------
 
 def _fmu_plant(path: Path) -> dict | None:
-    from .params import PLANT_FILE
+    from ..export.fmu.table import PLANT_FILE
 
     try:
         with zipfile.ZipFile(path) as zf:
@@ -255,7 +255,8 @@ def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, f
     from .master import cosimulate
     from .metrics import FallMonitor, TOLERANCE_DEFAULTS, evaluate
     from .params import payload
-    from .plant import MujocoPlant, PlantOptions
+    from .options import PlantOptions
+    from .plant import MujocoPlant
     from .variants import split
 
     ref = inputs.reference
@@ -300,10 +301,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     """Play RESULT on the plant (nominal, then each robustness variant); write simulate.json and
     simulated.npz into its folder (or `out_dir`); return simulate.json's content. `names`,
     `given`: how errors in `settings` name them (`check_settings`)."""
-    from ..export.tables import write_json
     from .params import robot_for_plant
-    from .record import simulated_reference
-    from .variants import describe
 
     started = time.perf_counter()
     settings = settings_from(settings)
@@ -314,15 +312,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     robot = robot_for_plant(inputs.plant, source=str(result))
     if list(robot.joint_names) != list(inputs.reference.joint_names):
         raise UserError("the reference's joints are not the robot's", source=str(result))
-    kind = settings["source"]
-    chosen = Path(fmu) if fmu else None
-    if chosen is None and kind in ("auto", "fmu"):
-        chosen = inputs.fmus[0] if inputs.fmus else None
-        if kind == "fmu" and chosen is None:
-            raise UserError("source: fmu, but the result has no exported FMU (exports.formats: "
-                            "[fmu2] or fmu3)", source=str(result))
-    if kind == "reference":
-        chosen = None
+    chosen = _chosen_fmu(settings["source"], fmu, inputs, result)
     say = progress if progress is not None else sys.stderr
     what = f"FMU {chosen.name}" if chosen else "reference (no FMU)"
     print(f"simulate {inputs.label}: {inputs.reference.duration:.2f} s motion + {settings['hold']:g} s "
@@ -336,12 +326,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     robustness = []
     for name in settings["robustness"]:
         _, m, _ = play(inputs, robot, settings, variant=name, fmu=chosen, progress=say, controller=controller)
-        robustness.append({"name": name, "description": describe(name), "verdict": m["verdict"],
-                           "passed": m["passed"], "failures": m["failures"],
-                           "fall_time": (m["fall"] or {}).get("time"),
-                           "tracking_max": m["tracking"]["max"], "servo_max": m["servo"]["max"],
-                           "offset_max": m["servo"]["offset_max"],
-                           "saturation_fraction": m["saturation"]["fraction_any"]})
+        robustness.append(_variant_entry(name, m))
         print(f"simulate {inputs.label}: {name}: {m['verdict']}", file=say, flush=True)
     report = {
         "format": SIMULATE_FORMAT,
@@ -367,18 +352,53 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
         "wall_seconds": round(time.perf_counter() - started, 3),
     }
     if save:
-        rate = settings.get("record_rate")
-        every = 1
-        if rate:
-            every = max(1, int(round(float(settings["control_rate"]) / float(rate))))
-        sim = simulated_reference(trace, robot, every=every,
-                                  meta={"reference": str(result), "verdict": nominal["verdict"],
-                                        "passed": nominal["passed"], "plant": report["plant"],
-                                        "controller_rate": float(settings["control_rate"]),
-                                        "joint_units": inputs.reference.meta.get("joint_units")})
-        sim.save(out / "simulated.npz")
-        write_json(out / "simulate.json", report)
+        _save(out, report, trace, robot, settings, result, inputs)
     return report
+
+
+def _chosen_fmu(kind: str, fmu, inputs, result) -> Path | None:
+    """The FMU played as the reference source (`simulate.source`), or None for the reference
+    itself: the one given, else the result's first exported FMU ('auto', 'fmu')."""
+    chosen = Path(fmu) if fmu else None
+    if chosen is None and kind in ("auto", "fmu"):
+        chosen = inputs.fmus[0] if inputs.fmus else None
+        if kind == "fmu" and chosen is None:
+            raise UserError("source: fmu, but the result has no exported FMU (exports.formats: "
+                            "[fmu2] or fmu3)", source=str(result))
+    if kind == "reference":
+        chosen = None
+    return chosen
+
+
+def _variant_entry(name: str, m: dict) -> dict:
+    """simulate.json's line of one robustness variant, from its metrics `m`."""
+    from .variants import describe
+
+    return {"name": name, "description": describe(name), "verdict": m["verdict"],
+            "passed": m["passed"], "failures": m["failures"],
+            "fall_time": (m["fall"] or {}).get("time"),
+            "tracking_max": m["tracking"]["max"], "servo_max": m["servo"]["max"],
+            "offset_max": m["servo"]["offset_max"],
+            "saturation_fraction": m["saturation"]["fraction_any"]}
+
+
+def _save(out: Path, report: dict, trace, robot, settings: dict, result, inputs) -> None:
+    """simulated.npz (the nominal trace at `record_rate`) and simulate.json, into `out`."""
+    from ..export.tables import write_json
+    from .record import simulated_reference
+
+    nominal = report["nominal"]
+    rate = settings.get("record_rate")
+    every = 1
+    if rate:
+        every = max(1, int(round(float(settings["control_rate"]) / float(rate))))
+    sim = simulated_reference(trace, robot, every=every,
+                              meta={"reference": str(result), "verdict": nominal["verdict"],
+                                    "passed": nominal["passed"], "plant": report["plant"],
+                                    "controller_rate": float(settings["control_rate"]),
+                                    "joint_units": inputs.reference.meta.get("joint_units")})
+    sim.save(out / "simulated.npz")
+    write_json(out / "simulate.json", report)
 
 
 def _stabilizer_report(controller, joint_pd, nominal: dict) -> dict:
