@@ -101,7 +101,8 @@ def test_self_distances_equal_coal_on_every_close_pair(talos, cm):
 @pytest.fixture(scope="module")
 def kick_problem():
     config = study_config("kick")
-    config["constraints"] = [c for c in config["constraints"] if c["type"] == "self_collision"]
+    config["constraints"] = [dict(c, rows="linearized") for c in config["constraints"]
+                             if c["type"] == "self_collision"]  # this file's rows (planes: test_collision_planes)
     return build_problem(config)
 
 

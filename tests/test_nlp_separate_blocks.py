@@ -182,3 +182,29 @@ def test_own_variables_start_from_the_block_and_carry_over_by_point(aux_problem)
         assert by_key[key] == value
     assert by_key[("planes", round(0.5 + 1 / 48, 9), 0)] == pytest.approx(0.3 + 0.5 + 1 / 48)
     assert np.array_equal(x1[:n], moved[:n])
+
+
+def test_own_variables_on_closed_chains_have_the_exact_hessian():
+    """Own variables of a separate block on closing chains (the lift's second foot and second
+    hand): the curvature through the inverse kinematics with the variables beside the open
+    joints, against casadi's AD Hessian of the whole NLP."""
+    base = bent_lift_problem()
+    assert base.setup.closed_legs and base.setup.closed_arms
+
+    def rows(pt, pp, aux):  # the closing leg's knee and the closing arm's wrist, bilinear in aux
+        _, p = pt.frame_placement(pt.robot.model.getFrameId("leg_left_4_link"))
+        _, h = pt.frame_placement(pt.robot.model.getFrameId("arm_right_7_link"))
+        return ca.vertcat(ca.dot(aux[0:3], p - h), ca.sumsqr(aux[0:3]) * aux[3], aux[3] * ca.sumsqr(h))
+
+    block = Block(name="planes", family="test", expr=rows, lb=np.array([0.0, -np.inf, -1.0]),
+                  ub=np.array([np.inf, 1.0, 1.0]), limit=np.ones(3), separate=True, key="planes:cc",
+                  n_aux=4, aux_lb=-np.ones(4), aux_ub=np.ones(4), aux_init=_aux_start)
+    problem = dataclasses.replace(base, terms=dataclasses.replace(base.terms, blocks=[block]))
+    tr = Transcription(problem, np.linspace(0, 1, 5), hessian="exact", cache={})
+    x, p = perturbed_guess(problem, 4, T=1.2)
+    x = tr.full_x(x)
+    lg = np.random.default_rng(5).normal(size=tr.g.numel())
+    H1, H0 = hessians(tr, x, p, 0.0, lg)
+    assert np.max(np.abs(H1 - H0)) <= 1e-9 * np.max(np.abs(H0))
+    n = problem.layout.n_x
+    assert np.any(H0[:n, n:] != 0) and np.any(np.triu(H0[n:, n:], 1) != 0)

@@ -274,8 +274,8 @@ def _rebuilt(problem, linearization_for, forced=()):
         old = [i for i, b in enumerate(blocks) if b.name == name]
         if spec.get("rows", "planes") == "planes":  # nothing to relinearize: only new pairs
             keep = tuple(block_pairs(blocks[old[0]])) if old else ()
-            if old and not set(forced) - set(keep):
-                continue
+            if not set(forced) - set(keep):
+                continue  # no new pair: the same block (or none, when no pair was near)
             from ..problem.terms import _fine_points
 
             new = plane_block(spec, ctx, tuple(forced) + keep,

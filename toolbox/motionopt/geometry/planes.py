@@ -96,6 +96,8 @@ def plane_block(spec: dict, ctx, forced=(), points=()):
 
     robot = ctx.robot
     cm = collision_model(robot)
+    if cm is None or not cm.pairs:
+        return None
     margin = float(spec.get("margin", 0.005))
     activation = float(spec.get("activation", 0.03))
     beta = 1.0 / PLANE_SMOOTHING
