@@ -674,7 +674,7 @@ CASES: list[Case] = [
          V + "study.yaml:9: constraints[0].margn: unknown key 'margn' (did you mean 'margin'?)"),
     Case("self_collision pairs option", constrained("{type: self_collision, pairs: [[hand, torso]]}"), VALIDATE,
          2, V + "study.yaml:9: constraints[0].pairs: unknown key 'pairs' (expected one of: name, enabled, type, "
-         "margin, activation, smoothing, curvature)"),
+         "margin, activation, smoothing, curvature, rows, grid_factor)"),
     Case("self_collision margin swept negative", study("sweep: {grid: {constraints.self_collision.margin: "
                                                        "[0.01, -1]}}\n"), VALIDATE, 2,
          V + "study.yaml:9: constraints[0].margin: got -1 (expected a number in [0, 1]) (sweep point 2: "
