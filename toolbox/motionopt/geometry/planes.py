@@ -8,10 +8,12 @@ frame, |n| <= 1), three variables of the NLP. The rows
     n . n                                                                <= 1
 
 say that the hulls are at least `margin` apart along n (the soft minimum and maximum over every
-hull vertex never overstate the gap, and with `PLANE_SMOOTHING` they are within a fraction of a
-millimetre of it; |n| <= 1 makes the gap along n a lower bound of the distance). The hulls' own
-vertices, not the support subsets of the linearized rows: those are conservative by up to 7.8 mm
-per body, which kept pairs 4-5 mm apart at rest (the legs at the kick's stance) from any plane. Nothing in them depends on the iterate: no linearization,
+hull vertex never overstate the gap, and understate it by at most log(vertices) x
+`PLANE_SMOOTHING`, much less where one vertex is extreme; |n| <= 1 makes the gap along n a lower
+bound of the distance). The hulls' own vertices, not the support subsets of the linearized
+rows: with a variable normal both sides would pay a subset's error (up to 7.8 mm per body), and a
+subset's soft extreme costs about as much code as the hull's (one Function of 3 inputs per body).
+Nothing in the rows depends on the iterate: no linearization,
 no constants refreshed between solves, so a friction stage, the next one and a refinement round
 solve the same rows (the linearized rows of `constraint.py` changed between solves and sent the
 path elsewhere; docs/performance.md). The plane is free to turn with the bodies, so the rows are
@@ -37,7 +39,8 @@ from .distance import body_witnesses
 VARS_PER_PAIR = 3    # n (a's frame), per pair and point
 ROWS_PER_PAIR = 2    # the gap along n, |n| <= 1
 # m: the soft minimum over a hull's vertices is below the true one by at most log(k) times this,
-# k the vertices within a few smoothings of the minimum (a flat face: 0.2-0.5 mm)
+# k the vertices within a few smoothings of the minimum (one vertex: ~0; a flat face of 50: 4 mm).
+# 0.1 mm made the soft extremes nearly piecewise linear in n and the kick's first stage stalled
 PLANE_SMOOTHING = 1e-3
 
 
