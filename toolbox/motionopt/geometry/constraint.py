@@ -143,6 +143,11 @@ def pair_gaps(pt, cm: CollisionModel, pairs, frames, pp, beta: float):
     return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
 
+def body_frames(robot, cm: CollisionModel) -> dict:
+    """Body index -> the Pinocchio frame of its joint (where its hull's vertices are given)."""
+    return {k: int(robot.model.getFrameId(b.joint)) for k, b in enumerate(cm.bodies)}
+
+
 def collision_block(spec: dict, ctx, path, linearization: Linearization | None = None,
                     forced=()):
     """The study's self_collision term as a Block (None: nothing to constrain, with why)."""
@@ -155,14 +160,11 @@ def collision_block(spec: dict, ctx, path, linearization: Linearization | None =
     margin = float(spec.get("margin", 0.005))
     activation = float(spec.get("activation", 0.03))
     beta = 1.0 / float(spec.get("smoothing", 0.001))
+    from .planes import chosen_pairs
+
     lin = linearization or default_linearization(ctx)
-    near = lin.min_distances(cm)
-    names = {cm.pair_name(p): p for p in cm.pairs}
-    active = sorted({p for p, d in near.items() if d < margin + activation}
-                    | {names[n] for n in forced if n in names})
-    if not active:
-        active = []
-    frames = {k: int(robot.model.getFrameId(b.joint)) for k, b in enumerate(cm.bodies)}
+    active = chosen_pairs(cm, lin, margin, activation, forced)
+    frames = body_frames(robot, cm)
     labels = tuple(cm.pair_name(p) for p in active)
     params = PairConstants(cm, lin, tuple(active))
 

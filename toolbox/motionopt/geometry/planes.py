@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from .collision_model import collision_model
-from .constraint import default_linearization, soft_support, _root_placement
+from .constraint import _root_placement, body_frames, default_linearization, soft_support
 from .distance import body_witnesses
 
 VARS_PER_PAIR = 3    # n (a's frame), per pair and point
@@ -82,10 +82,10 @@ def _start_plane(cm, pair, w) -> np.ndarray:
     return n / max(np.linalg.norm(n), 1e-12)
 
 
-def chosen_pairs(cm, ctx, margin: float, activation: float, forced=()) -> list:
-    """The pairs with rows: within margin + activation along the straight-line guess, and the
-    pairs named in `forced` (a dense check found them too close)."""
-    near = default_linearization(ctx).min_distances(cm)
+def chosen_pairs(cm, linearization, margin: float, activation: float, forced=()) -> list:
+    """The pairs with rows: within margin + activation along `linearization`'s trajectory, and
+    the pairs named in `forced` (a dense check found them too close)."""
+    near = linearization.min_distances(cm)
     names = {cm.pair_name(p): p for p in cm.pairs}
     return sorted({p for p, d in near.items() if d < margin + activation}
                   | {names[n] for n in forced if n in names})
@@ -104,10 +104,10 @@ def plane_block(spec: dict, ctx, forced=(), points=()):
     margin = float(spec.get("margin", 0.005))
     activation = float(spec.get("activation", 0.03))
     beta = 1.0 / PLANE_SMOOTHING
-    pairs = chosen_pairs(cm, ctx, margin, activation, forced)
+    pairs = chosen_pairs(cm, default_linearization(ctx), margin, activation, forced)
     if not pairs:
         return None
-    frames = {k: int(robot.model.getFrameId(body.joint)) for k, body in enumerate(cm.bodies)}
+    frames = body_frames(robot, cm)
     names = [cm.pair_name(p) for p in pairs]
     labels = tuple(f"{name}:{side}" for name in names for side in ("gap", "unit"))
     n_rows = ROWS_PER_PAIR * len(pairs)
