@@ -1,0 +1,2 @@
+"""The values passed between stages: B-splines, `Solution` (solution.npz), `Reference` (reference.npz),
+the summary.json contract."""

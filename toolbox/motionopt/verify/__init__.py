@@ -1,0 +1,1 @@
+"""Dense verification of a solution with Pinocchio; the energy split."""
