@@ -47,8 +47,8 @@ class _Stop(Exception):
 
 def study_functions(study: str, hessian: str) -> list:
     """[(stem, [casadi Functions])] of the study's first transcription, cold (largest first)."""
-    import motionopt.problem.nlp as nlp
-    from motionopt.posture import resolve_postures
+    import motionopt.optimize.nlp as nlp
+    from motionopt.optimize.posture import resolve_postures
     from motionopt.problem.build import build_problem
     from motionopt.study.loader import load_study
 
@@ -73,7 +73,7 @@ def study_functions(study: str, hessian: str) -> list:
         def cancel(self):
             pass
 
-    import motionopt.problem.compiled as compiled
+    import motionopt.optimize.compiled as compiled
 
     nlp.generate, nlp.LibraryBuilder, compiled.generate = generate, Capture, generate
     try:

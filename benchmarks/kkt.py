@@ -43,10 +43,10 @@ def _transcription(study: str, hessian: str = "exact", **motion):
     the first point of studies/<study>.yaml, with `motion` entries overridden."""
     from solve import study_config  # the solve benchmark's study loader (benchmarks/ is on the path)
 
-    from motionopt.posture import resolve_postures
+    from motionopt.optimize.posture import resolve_postures
     from motionopt.problem.build import build_problem
-    from motionopt.problem.nlp import Transcription
-    from motionopt.solve import default_guess
+    from motionopt.optimize.nlp import Transcription
+    from motionopt.optimize.solve import default_guess
 
     config, _ = resolve_postures(study_config(study))
     config["motion"].update(motion)

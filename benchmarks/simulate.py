@@ -48,7 +48,7 @@ def synthetic_talos(duration: float):
 
     from motionopt.dashboard.examples import swing_motion
     from motionopt.model import load_robot
-    from motionopt.numeric import reference_from_joint_motion
+    from motionopt.physics.numeric import reference_from_joint_motion
 
     robot = load_robot("talos")
     t, q, qd, qdd = swing_motion(robot, duration=duration, samples=int(duration * 200) + 1,

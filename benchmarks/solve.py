@@ -142,9 +142,9 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     import numpy as np
 
     from motionopt.problem.build import build_problem
-    from motionopt.solve import solve
+    from motionopt.optimize.solve import solve
 
-    from motionopt.posture import resolve_postures
+    from motionopt.optimize.posture import resolve_postures
 
     spec = variant_spec(variant)
     config = study_config(study)
@@ -169,7 +169,7 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     first, extra = None, None
     if spec.get("warm"):
         from motionopt.pipeline import refinement_points
-        from motionopt.verify import verify
+        from motionopt.verify.verify import verify
 
         first = solve(problem, s_con, options=options, cache=cache, time_limit=time_limit)
         # the points the pipeline's first refinement round adds (dense check, tolerance 1%)
@@ -182,7 +182,7 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     t0 = time.perf_counter()
     stages = []
     if spec.get("pipeline"):
-        import motionopt.solve as solve_module
+        import motionopt.optimize.solve as solve_module
         from motionopt.pipeline import optimize
 
         if "new_rows_mu" in spec:

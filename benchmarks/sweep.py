@@ -80,7 +80,7 @@ def calibrate(seconds: float) -> int:
 
 def timed_run(study, out, runner, repeat=1, **kw):
     """(wall, mean process overhead, mean point wall, mean work) of the fastest of `repeat` runs."""
-    from motionopt.study.runner import run_study
+    from motionopt.runs.runner import run_study
 
     best = None
     for r in range(repeat):

@@ -15,7 +15,7 @@ import dataclasses
 import numpy as np
 
 from motionopt.problem.build import MotionProblem, build_problem
-from motionopt.solution import Solution
+from motionopt.motion.solution import Solution
 
 from optim_cases import study_config
 
@@ -70,7 +70,7 @@ def hand_made_solution(problem: MotionProblem, coefficients: np.ndarray, T: floa
 def world_state(problem: MotionProblem, sol: Solution, s: float):
     """Full Pinocchio (q, v) at s = t / T: joints from the splines, free-flyer base from the support
     sole held at its world placement (numeric.support_base_state). No closing legs."""
-    from motionopt.numeric import support_base_state
+    from motionopt.physics.numeric import support_base_state
 
     robot, setup = problem.robot, problem.setup
     if setup.closed_legs:

@@ -77,7 +77,7 @@ def rest_to_rest_cubic(D, T, n):
 def perturbed_guess(problem, seed: int, T: float = 0.7):
     """(x, p): the default guess plus seeded noise (0.05), final time T, c_r 100 with friction:
     a generic point to compare derivatives at."""
-    from motionopt.solve import default_guess
+    from motionopt.optimize.solve import default_guess
 
     rng = np.random.default_rng(seed)
     x = default_guess(problem) + 0.05 * rng.normal(size=problem.layout.n_x)

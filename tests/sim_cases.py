@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motionopt.numeric import reference_from_joint_motion
+from motionopt.physics.numeric import reference_from_joint_motion
 
 CROUCH = {"hip_pitch": -0.4, "knee": 0.8, "ankle_pitch": -0.4}
 

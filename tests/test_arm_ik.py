@@ -62,7 +62,7 @@ def lift():
 
 
 def test_symbolic_closure_equals_the_pinocchio_twin(lift):
-    from motionopt.numeric import close_chains
+    from motionopt.physics.numeric import close_chains
 
     setup, robot = lift.setup, lift.robot
     assert setup.grasps == ("grasp:gripper_right_base_link",)
@@ -99,7 +99,7 @@ def test_symbolic_closure_equals_the_pinocchio_twin(lift):
 def _reachable_roll(robot, setup, q, chain):
     """The upper-arm roll with which the whole arm (7 joints, Pinocchio Newton) puts the second
     hand on its grasp of the object, the other joints as in q."""
-    from motionopt.numeric import close_legs, hold_frame, support_base_state
+    from motionopt.physics.numeric import close_legs, hold_frame, support_base_state
 
     grasp = next(iter(robot.grasps.values()))
     qj, _, _ = close_legs(robot, setup, q, 0 * q, 0 * q)

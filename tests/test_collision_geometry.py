@@ -226,7 +226,7 @@ def test_dense_check_finds_a_planted_collision_at_its_instant(cm):
     """A hand-made Talos motion turns the left shoulder into the chest around one interior dense
     instant: the dense check reports the self_collision violation there, with the value coal gives
     (computed here independently, over every candidate pair), and names the pair."""
-    from motionopt.verify import verify
+    from motionopt.verify.verify import verify
 
     from dense_cases import bumped_coefficients, dense_grid, hand_made_solution
 
@@ -295,7 +295,7 @@ def test_pairs_a_solve_ran_through_are_found_and_added_on_the_same_linearization
     without one that went through, none: the next stage's rows keep their earlier side);
     with_pairs adds them to the rows, linearized about the same trajectory as the rows already there."""
     from motionopt.geometry import constraint
-    from motionopt.solve import default_guess, solution_from_x
+    from motionopt.optimize.solve import default_guess, solution_from_x
 
     (block,) = [b for b in kick_problem.terms.blocks if b.family == "self_collision"]
     active = set(block.params.active)
@@ -342,12 +342,12 @@ def test_support_subset_cache_round_trip_and_damage(cm, tmp_path, monkeypatch):
 def test_srdf_pairs_come_from_the_robot_model_not_robot_yaml(talos, monkeypatch):
     """The collision model takes the SRDF the loader resolved (RobotModel.srdf): built with every
     YAML read refused, it still leaves out the SRDF's pairs."""
-    import motionopt.yamlio
+    import motionopt.core.yamlio
     from motionopt.geometry.collision_model import _build
 
     def refuse(path, **_):
         raise AssertionError(f"read {path} again")
 
-    monkeypatch.setattr(motionopt.yamlio, "read_text_limited", refuse)
+    monkeypatch.setattr(motionopt.core.yamlio, "read_text_limited", refuse)
     assert talos.srdf is not None and talos.srdf.name == "talos.srdf"
     assert ("arm_left_1_link", "arm_left_3_link") in _build(talos).excluded["srdf"]

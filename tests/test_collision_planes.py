@@ -87,7 +87,7 @@ def test_the_block_starts_from_coal_normals_and_has_no_per_point_constants(kick_
     assert block.n_aux == VARS_PER_PAIR * len(names) and len(block.lb) == 2 * len(names)
     assert block.aux_names[:3] == (f"{names[0]}:nx", f"{names[0]}:ny", f"{names[0]}:nz")
 
-    from motionopt.solve import default_guess, solution_from_x
+    from motionopt.optimize.solve import default_guess, solution_from_x
 
     sol = solution_from_x(kick_problem, default_guess(kick_problem), np.linspace(0, 1, 13))
     start = block.aux_init(sol, np.array([0.0, 0.5]))
@@ -102,7 +102,7 @@ def test_the_block_starts_from_coal_normals_and_has_no_per_point_constants(kick_
 
 
 def test_a_relinearization_keeps_the_plane_block_and_only_adds_named_pairs(kick_problem, cm):
-    from motionopt.solve import default_guess, solution_from_x
+    from motionopt.optimize.solve import default_guess, solution_from_x
 
     (block,) = [b for b in kick_problem.terms.blocks if b.family == "self_collision"]
     sol = solution_from_x(kick_problem, default_guess(kick_problem), np.linspace(0, 1, 13))

@@ -90,7 +90,7 @@ def test_a_job_that_does_not_compile_is_dropped_and_logged(cache):
 
 
 def test_compile_mode_comes_from_the_environment(monkeypatch):
-    from motionopt.errors import UserError
+    from motionopt.core.errors import UserError
 
     monkeypatch.delenv(compiled.COMPILE_ENV, raising=False)
     assert compiled.compile_mode() == "tiered"

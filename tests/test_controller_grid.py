@@ -18,7 +18,7 @@ from motionopt.export.resample import resample
 from motionopt.export.tables import read_csv, sample_rate
 from motionopt.pipeline import sample_reference
 from motionopt.problem.build import build_problem
-from motionopt.reference import controller_times
+from motionopt.motion.reference import controller_times
 
 from dense_cases import hand_made_solution
 from optim_cases import rotor_config

@@ -15,8 +15,8 @@ from motionopt.dashboard.rerun_dashboard import (connect_dashboard, grpc_url, pa
                                                  read_rrd, rerun_cli, serve_dashboard,
                                                  stop_server)
 from motionopt.dashboard.robot3d import load_visual
-from motionopt.errors import UserError
-from motionopt.numeric import reference_from_joint_motion
+from motionopt.core.errors import UserError
+from motionopt.physics.numeric import reference_from_joint_motion
 
 SCALARS = "Scalars:scalars"
 

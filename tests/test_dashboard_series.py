@@ -14,8 +14,8 @@ from motionopt.dashboard.examples import swing_motion
 from motionopt.dashboard.series import (Case, as_cases, check_compatible, compute_all,
                                         compute_series, convex_hull_2d, load_case,
                                         polygon_margin, unique_slugs)
-from motionopt.errors import UserError
-from motionopt.numeric import reference_from_joint_motion
+from motionopt.core.errors import UserError
+from motionopt.physics.numeric import reference_from_joint_motion
 
 
 @pytest.fixture(scope="module")

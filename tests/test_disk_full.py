@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from motionopt.study.store import StudyStore
+from motionopt.runs.store import StudyStore
 
 FAKES = "test_study_fakes"
 

@@ -359,8 +359,8 @@ def test_python_examples_import(tmp_path):
 def test_cited_names_detector_rejects_wrong_names(tmp_path):
     """The check above can fail: a wrong function, file and study field are reported."""
     fake = tmp_path / "fake.md"
-    fake.write_text("`numeric.no_such_function`, `problem/no_such.py`, `post.no_such_field`, "
-                    "`numeric.support_wrench`, `post.rate`, `reference.npz`\n", encoding="utf-8")
+    fake.write_text("`physics.numeric.no_such_function`, `problem/no_such.py`, `post.no_such_field`, "
+                    "`physics.numeric.support_wrench`, `post.rate`, `reference.npz`\n", encoding="utf-8")
     problems = cited_problems(fake)
     assert len(problems) == 3, problems
 
@@ -409,7 +409,7 @@ def _summary_keys_of_pipeline() -> set[str]:
             if (isinstance(t, ast.Subscript) and isinstance(t.value, ast.Name) and t.value.id == "summary"
                     and isinstance(t.slice, ast.Constant)):
                 keys.add(t.slice.value)
-    verify_tree = ast.parse((PKG / "verify.py").read_text(encoding="utf-8"))
+    verify_tree = ast.parse((PKG / "verify" / "verify.py").read_text(encoding="utf-8"))
     fn = next(n for n in ast.walk(verify_tree) if isinstance(n, ast.FunctionDef) and n.name == "energy_terms")
     for node in ast.walk(fn):
         if isinstance(node, ast.Return) and isinstance(node.value, ast.Dict):
@@ -424,7 +424,7 @@ def test_summary_fields_match_the_code():
     # the store keeps a runner field whose name it uses itself as runner_<name> (docs/studies.md)
     missing = runner - documented - {"warm_start"}
     assert not missing, f"fields pipeline.run_point writes that docs/index.md does not list: {sorted(missing)}"
-    store = _string_keys(PKG / "study" / "executor.py")
+    store = _string_keys(PKG / "runs" / "executor.py")
     unknown = documented - runner - store - {"runner_warm_start"}
     assert not unknown, f"docs/index.md lists summary fields nobody writes: {sorted(unknown)}"
 

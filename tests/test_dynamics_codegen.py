@@ -5,7 +5,7 @@ import pytest
 
 from motionopt.dynamics import codegen
 from motionopt.dynamics.functions import SymbolicModel
-from motionopt.errors import UserError
+from motionopt.core.errors import UserError
 
 
 @pytest.mark.codegen

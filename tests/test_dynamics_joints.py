@@ -10,7 +10,7 @@ import pytest
 from motionopt.dynamics import rnea as dyn
 from motionopt.dynamics.tangent import integrate_jacobian
 from motionopt.dynamics.tree import KinematicTree
-from motionopt.errors import UserError
+from motionopt.core.errors import UserError
 
 TOL = 1e-10
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motionopt.reference import Reference
+from motionopt.motion.reference import Reference
 
 JOINTS = ("leg_left_1_joint", "leg_left_2_joint", "torso_1_joint")
 CONTACTS = ("left_sole", "right_sole")

@@ -18,7 +18,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from motionopt.errors import UserError
+from motionopt.core.errors import UserError
 from motionopt.export import export_reference
 from motionopt.export.fmu.build import build_fmu, compile_binary, fmu_files
 from motionopt.export.fmu.description import describe, fmi_name

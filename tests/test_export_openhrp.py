@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from motionopt.errors import UserError
+from motionopt.core.errors import UserError
 from motionopt.export.openhrp import (matrix_to_quat, matrix_to_rpy, quat_to_matrix, read_openhrp,
                                       read_pattern_file, rpy_to_matrix, write_openhrp)
 from test_export_data import CONTACTS, JOINTS, make_reference

@@ -19,8 +19,8 @@ from fmpy.validation import validate_fmu
 from motionopt.dashboard.examples import swing_motion
 from motionopt.export import export_reference
 from motionopt.export.columns import resolve_joint_units
-from motionopt.numeric import reference_from_joint_motion
-from motionopt.reference import Reference
+from motionopt.physics.numeric import reference_from_joint_motion
+from motionopt.motion.reference import Reference
 
 UNITS = {"q": "m", "qd": "m/s", "qdd": "m/s2", "tau": "N"}
 REVOLUTE = {"q": "rad", "qd": "rad/s", "qdd": "rad/s2", "tau": "N.m"}

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motionopt.errors import UserError
+from motionopt.core.errors import UserError
 from motionopt.export.fmu.build import c_sources_dir, fmi_headers_dir, find_compiler
 from motionopt.export.fmu.description import describe
 from motionopt.export.fmu.table import HEADER, TABLE_FILE, encode_table

@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from motionopt.errors import UserError
+from motionopt.core.errors import UserError
 from motionopt.export import export_reference
 from motionopt.export.resample import resample
-from motionopt.reference import controller_times
+from motionopt.motion.reference import controller_times
 from motionopt.export.tables import read_csv, sidecar_path, write_csv
 from test_export_data import CONTACTS, JOINTS, make_reference
 

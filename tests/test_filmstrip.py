@@ -98,7 +98,7 @@ def test_report_writes_a_filmstrip_whose_robot_moves(gl, runs, tmp_path):
 
 
 def _ref(folder):
-    from motionopt.reference import Reference
+    from motionopt.motion.reference import Reference
 
     return Reference.load(folder / "reference.npz")
 

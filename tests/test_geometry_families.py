@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 
 from motionopt.problem.terms import clearance_ramp
-from motionopt.verify import PointNumeric, verify
+from motionopt.verify.verify import PointNumeric, verify
 
 from dense_cases import (bumped_coefficients, dense_grid, frame_world, hand_made_solution,
                          mini_problem)

@@ -7,8 +7,8 @@ import pinocchio as pin
 import pytest
 
 from motionopt.dynamics.leg_ik import leg_angles, leg_chain, parent_placement
-from motionopt.errors import FieldError
-from motionopt.numeric import close_legs
+from motionopt.core.errors import FieldError
+from motionopt.physics.numeric import close_legs
 from motionopt.problem.build import build_problem
 from motionopt.problem.point import PointSymbols, tree_of
 
@@ -81,7 +81,7 @@ def test_closed_leg_derivatives_match_the_pinocchio_twin(talos):
         assert np.max(np.abs(sqdd - nqdd)) < 1e-8 * max(1.0, np.abs(nqdd).max())
         # and the foot really stays: zero placement error, twist and acceleration
         model, data = talos.model, talos.model.createData()
-        from motionopt.numeric import support_base_state
+        from motionopt.physics.numeric import support_base_state
 
         fid_s = talos.contacts["right_foot"].frame_id
         Q, V, A = support_base_state(talos, fid_s, setup.support_placement, nq, nqd, nqdd)
@@ -95,7 +95,7 @@ def test_closed_leg_derivatives_match_the_pinocchio_twin(talos):
 
 
 def test_ik_closure_has_no_closure_rows_and_bounds_the_leg(talos):
-    from motionopt.problem.nlp import Transcription
+    from motionopt.optimize.nlp import Transcription
 
     ik = build_problem(_config())
     eq = build_problem(_config(closure="equality"))
@@ -128,8 +128,8 @@ def test_closure_errors_name_the_field(talos, mini_biped):
 
 
 def test_solution_records_the_closed_joints(talos, tmp_path):
-    from motionopt.solution import Solution
-    from motionopt.solve import default_guess, solution_from_x
+    from motionopt.motion.solution import Solution
+    from motionopt.optimize.solve import default_guess, solution_from_x
 
     problem = build_problem(_config())
     sol = solution_from_x(problem, default_guess(problem), np.linspace(0, 1, 5))

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from motionopt.errors import UserError
+from motionopt.core.errors import UserError
 from motionopt.model import load_robot
 
 MODELS = Path(__file__).resolve().parents[1] / "models"

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from motionopt.problem.build import build_problem
-from motionopt.problem.nlp import Transcription
-from motionopt.solve import default_guess
+from motionopt.optimize.nlp import Transcription
+from motionopt.optimize.solve import default_guess
 
 from optim_cases import study_config
 

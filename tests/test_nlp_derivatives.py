@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from motionopt.problem.build import build_problem
-from motionopt.problem.nlp import Transcription
+from motionopt.optimize.nlp import Transcription
 
 from optim_cases import assert_first_derivatives_match_ad, hessians, perturbed_guess, study_config
 

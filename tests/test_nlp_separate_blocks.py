@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from motionopt.problem.build import build_problem
-from motionopt.problem.nlp import Transcription
+from motionopt.optimize.nlp import Transcription
 from motionopt.problem.terms import Block
 from optim_cases import (assert_first_derivatives_match_ad, bent_lift_problem, hessians,
                          perturbed_guess, study_config)

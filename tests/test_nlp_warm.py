@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from motionopt.problem.build import build_problem
-from motionopt.problem.nlp import Transcription
-from motionopt.solve import solve
+from motionopt.optimize.nlp import Transcription
+from motionopt.optimize.solve import solve
 
 from optim_cases import study_config
 
@@ -45,7 +45,7 @@ def test_warm_start_barrier_depends_on_new_rows(problem, monkeypatch):
     previous solve did not have (refinement points) at NEW_ROWS_MU_INIT."""
     import casadi as ca
 
-    import motionopt.solve as solve_module
+    import motionopt.optimize.solve as solve_module
 
     seen = []
     real = ca.nlpsol

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from motionopt.problem.build import build_problem
-from motionopt.problem.nlp import Transcription
-from motionopt.solve import default_guess, solve
-from motionopt.verify import verify
+from motionopt.optimize.nlp import Transcription
+from motionopt.optimize.solve import default_guess, solve
+from motionopt.verify.verify import verify
 
 from optim_cases import rotor_config, study_config
 
@@ -93,7 +93,7 @@ def test_layout_rest_and_return(mini_kick_problem):
     """Rest at both ends (zero velocity and acceleration) and the final posture equal to the initial."""
     prob = mini_kick_problem
     x = _random_x(prob, 4)
-    from motionopt.solve import solution_from_x
+    from motionopt.optimize.solve import solution_from_x
 
     sol = solution_from_x(prob, x, np.linspace(0, 1, 13))
     q, qd, qdd = sol.joints(np.array([0.0, sol.T]))
@@ -160,7 +160,7 @@ def test_criteria_are_reported_per_term_with_pinocchio_numbers(mini_kick_problem
 def _cop_ratio(problem, sol, n=121) -> float:
     """Worst centre-of-pressure x of the support sole over the motion, as a fraction of the sole's
     half-length on its side, from Pinocchio numerics at n instants (verify.PointNumeric)."""
-    from motionopt.verify import PointNumeric
+    from motionopt.verify.verify import PointNumeric
 
     sole = problem.robot.contacts[problem.setup.support].sole
     worst = 0.0

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motionopt.reference import Reference
-from motionopt.solution import Solution
+from motionopt.motion.reference import Reference
+from motionopt.motion.solution import Solution
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -177,7 +177,7 @@ def test_post_stage_runs_again_alone(mini_kick_run, tmp_path, monkeypatch):
 
     from motionopt import pipeline
     from motionopt.post.commands import repost
-    from motionopt.study.store import StudyStore
+    from motionopt.runs.store import StudyStore
 
     _, out = mini_kick_run
     store_dir = tmp_path / "store"
@@ -215,11 +215,11 @@ def test_post_stage_runs_again_alone(mini_kick_run, tmp_path, monkeypatch):
 
 # `motionopt ARGS...` in a child where building a problem, solving a posture or calling IPOPT raises
 NO_OPTIMIZER = """
-import sys, casadi, motionopt.posture, motionopt.problem.build, motionopt.solve
+import sys, casadi, motionopt.optimize.posture, motionopt.problem.build, motionopt.optimize.solve
 def forbidden(*args, **kwargs):
     raise AssertionError("a stage after the optimizer built the problem or called IPOPT")
-for module, name in ((motionopt.problem.build, "build_problem"), (motionopt.posture, "resolve_postures"),
-                     (motionopt.posture, "solve_posture"), (motionopt.solve, "solve"), (casadi, "nlpsol")):
+for module, name in ((motionopt.problem.build, "build_problem"), (motionopt.optimize.posture, "resolve_postures"),
+                     (motionopt.optimize.posture, "solve_posture"), (motionopt.optimize.solve, "solve"), (casadi, "nlpsol")):
     setattr(module, name, forbidden)
 from motionopt.cli import main
 sys.exit(main(sys.argv[1:]))
@@ -230,7 +230,7 @@ def _run_without_optimizer(args, cwd):
     """`motionopt ARGS` with the optimizer's entry points replaced by failures, on the one-thread
     BLAS of a point process (study.executor.point_env): another thread count sums in another order,
     and measured on the mini kick that moves a transition's worst CoP ratio by 1e-4 and its time."""
-    from motionopt.study.executor import THREAD_VARS
+    from motionopt.runs.executor import THREAD_VARS
 
     proc = subprocess.run([sys.executable, "-c", NO_OPTIMIZER, *args], cwd=cwd, capture_output=True,
                           text=True, env={**os.environ, **{v: "1" for v in THREAD_VARS}}, timeout=900)
@@ -275,7 +275,7 @@ def test_post_rerun_from_a_shell_with_threaded_blas_finds_what_the_pipeline_foun
     writes the pipeline's post.json: the CLI sets the point processes' one-thread BLAS itself."""
     import shutil
 
-    from motionopt.study.executor import THREAD_VARS
+    from motionopt.runs.executor import THREAD_VARS
 
     _, out = mini_kick_run
     shutil.copytree(out, tmp_path / "store")

@@ -14,8 +14,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from motionopt import numeric
-from motionopt.errors import UserError
+from motionopt.physics import numeric
+from motionopt.core.errors import UserError
 from motionopt.model import Contact, Sole, load_robot
 from motionopt.post import check_path_toppra, format_post_summary, post_process, write_post_report
 from motionopt.post.__main__ import main as summary_main

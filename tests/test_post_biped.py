@@ -7,8 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motionopt import numeric
-from motionopt.errors import UserError
+from motionopt.physics import numeric
+from motionopt.core.errors import UserError
 from motionopt.model import load_robot
 from motionopt.post import (check_limits, check_path_toppra, post_process, retime,
                             write_post_report)

@@ -5,7 +5,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motionopt import numeric
+from motionopt.physics import numeric
 from motionopt.model import load_robot
 from motionopt.post.grasps import choose_grasp_wrench, grasp_torque_map, worst_ratio
 from motionopt.post.physics import full_state

@@ -11,8 +11,8 @@ import json
 import numpy as np
 import pytest
 
-from motionopt import numeric
-from motionopt.errors import UserError
+from motionopt.physics import numeric
+from motionopt.core.errors import UserError
 from motionopt.model import load_robot
 from motionopt.post import check_limits, check_path_toppra, post_process, retime, write_post_report
 from motionopt.post.resample import HermitePath, const_accel_profile, uniform_grid

@@ -5,7 +5,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motionopt import numeric
+from motionopt.physics import numeric
 from motionopt.dynamics.friction import joint_friction
 from motionopt.model import load_robot
 from motionopt.post import check_path_toppra

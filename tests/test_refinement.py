@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from motionopt.pipeline import optimize
-from motionopt.posture import solve_posture
+from motionopt.optimize.posture import solve_posture
 from motionopt.problem.build import build_problem
-from motionopt.verify import verify
+from motionopt.verify.verify import verify
 
 from optim_cases import study_config
 
@@ -77,7 +77,7 @@ def test_continuation_stages_start_from_the_previous_stage(monkeypatch):
     stage's outcome (x and multipliers), and its c_r is the next value of the schedule. A warm
     final solve that fails is solved again from the stage's x alone (whether it fails depends on
     round-off: with one-thread BLAS, as the CLI runs, this one does), and that solve counts too."""
-    import motionopt.solve as solve_module
+    import motionopt.optimize.solve as solve_module
 
     calls = []
     real = solve_module.solve

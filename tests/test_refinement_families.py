@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from motionopt.problem.build import build_problem
-from motionopt.problem.nlp import Transcription, _tag
+from motionopt.optimize.nlp import Transcription, _tag
 
 from optim_cases import hessians, perturbed_guess, study_config
 

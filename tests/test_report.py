@@ -8,7 +8,7 @@ import pytest
 from motionopt.dashboard import write_report
 from motionopt.dashboard.examples import swing_motion
 from motionopt.dashboard.series import compute_all, format_value
-from motionopt.numeric import reference_from_joint_motion
+from motionopt.physics.numeric import reference_from_joint_motion
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from motionopt.study.loader import load_study
-from motionopt.study.runner import run_study, warm_sources
-from motionopt.study.store import StudyStore
+from motionopt.runs.runner import run_study, warm_sources
+from motionopt.runs.store import StudyStore
 from test_study_fakes import fake_runner
 
 # Three real solves (mini_biped lifts its left foot at mid-motion; about 10 iterations each):

@@ -11,7 +11,7 @@ import pytest
 
 from motionopt.cli import main
 from motionopt.dashboard.examples import friction_comparison
-from motionopt.errors import UserError
+from motionopt.core.errors import UserError
 
 
 @pytest.fixture(scope="module")
@@ -94,8 +94,8 @@ def test_status_and_compare_show_post_verdicts(store, capsys):
 
 @pytest.mark.parametrize("kind", ["pickle", "object array", "npy"])
 def test_npz_errors_do_not_advise_allow_pickle(tmp_path, kind):
-    from motionopt.reference import Reference
-    from motionopt.solution import Solution
+    from motionopt.motion.reference import Reference
+    from motionopt.motion.solution import Solution
 
     path = tmp_path / "reference.npz"
     if kind == "pickle":

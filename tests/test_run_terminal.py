@@ -173,7 +173,7 @@ class _Clock:
 
 
 def test_running_points_show_their_phase_and_iterations_side_by_side():
-    from motionopt.study.progress import Progress
+    from motionopt.runs.progress import Progress
 
     term, clock = _Terminal(), _Clock()
     prog = Progress("sweep", 2, stream=term, clock=clock, capacity=2)
@@ -201,7 +201,7 @@ def test_running_points_show_their_phase_and_iterations_side_by_side():
 def test_logs_get_phase_lines_at_once_and_iterations_every_10_s():
     import io
 
-    from motionopt.study.progress import Progress
+    from motionopt.runs.progress import Progress
 
     stream, clock = io.StringIO(), _Clock()
     prog = Progress("one", 1, stream=stream, clock=clock)
@@ -225,7 +225,7 @@ def test_logs_get_phase_lines_at_once_and_iterations_every_10_s():
 def test_eta_counts_parallel_points_and_what_running_ones_have_left():
     import io
 
-    from motionopt.study.progress import Progress, estimate_eta
+    from motionopt.runs.progress import Progress, estimate_eta
 
     clock = _Clock()
     prog = Progress("four", 4, stream=io.StringIO(), clock=clock, capacity=2)

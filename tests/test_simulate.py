@@ -14,8 +14,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motionopt.errors import UserError
-from motionopt.numeric import with_extra_masses
+from motionopt.core.errors import UserError
+from motionopt.physics.numeric import with_extra_masses
 from motionopt.simulate.controller import JointCommand, controller_gains
 from motionopt.simulate.master import cosimulate
 from motionopt.simulate.motors import SATURATION_TORQUE, SATURATION_VOLTAGE
@@ -271,7 +271,7 @@ def _verdict(tmp_path, reference, name, **settings):
 
 
 def test_good_reference_passes_and_is_saved(tmp_path, mini_biped, good):
-    from motionopt.reference import Reference
+    from motionopt.motion.reference import Reference
 
     report = _verdict(tmp_path, good, "good")
     assert report["verdict"] == "stays up" and report["passed"], report["failures"]
@@ -444,7 +444,7 @@ def test_simulated_cop_and_zmp_are_numerics(mini_biped, good):
     """simulated.npz's CoP and ZMP (vectorised) equal numeric.center_of_pressure and
     numeric.zero_moment_point applied sample by sample to the plant's wrenches and sole poses,
     including instants where both soles touch the ground."""
-    from motionopt.numeric import center_of_pressure, zero_moment_point
+    from motionopt.physics.numeric import center_of_pressure, zero_moment_point
     from motionopt.simulate.record import simulated_reference
 
     ctrl, _ = controller_gains(mini_biped)
@@ -476,7 +476,7 @@ def test_a_carried_object_from_the_reference_meta(tmp_path, mini_biped):
     """reference.meta["object"] (the lead's format: mass, inertia about its CoM, hands, hand
     placements, box size) goes into the plant section and the plant: a reference computed with the
     object in the hand (Pinocchio twin) stays up, and the plant carries the object's mass."""
-    from motionopt.reference import Reference
+    from motionopt.motion.reference import Reference
     from motionopt.simulate.params import plant_section
     from motionopt.simulate.run import simulate_result
 

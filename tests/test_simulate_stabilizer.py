@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motionopt.errors import UserError
+from motionopt.core.errors import UserError
 from motionopt.simulate.controller import controller_gains
 from motionopt.simulate.master import cosimulate
 from motionopt.simulate.metrics import FallMonitor

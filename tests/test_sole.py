@@ -13,7 +13,7 @@ from motionopt.dashboard.series import sole_corners_local
 from motionopt.model.robot import Sole
 from motionopt.problem.build import build_problem
 from motionopt.simulate.metrics import sole_clearance
-from motionopt.verify import PointNumeric
+from motionopt.verify.verify import PointNumeric
 
 from dense_cases import bumped_coefficients, hand_made_solution
 from optim_cases import study_config

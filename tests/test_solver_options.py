@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motionopt import ipopt_options as io
-from motionopt.limits import LIMITS
+from motionopt.optimize import ipopt_options as io
+from motionopt.core.limits import LIMITS
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "studies.md"
 
@@ -79,7 +79,7 @@ def test_options_naming_files_or_libraries_are_refused_with_their_name(name):
 
 def test_a_missing_linear_solver_fails_with_a_message_and_no_garbage_iterations():
     from motionopt.problem.build import build_problem
-    from motionopt.solve import solve
+    from motionopt.optimize.solve import solve
 
     from optim_cases import rotor_config
 
@@ -108,9 +108,9 @@ def test_docs_list_every_limit_and_every_allowed_option():
 
 
 def test_a_point_that_fails_without_a_reason_still_has_an_error_line(tmp_path):
-    from motionopt.study.commands import _point_error
+    from motionopt.runs.commands import _point_error
     from motionopt.study.loader import load_study
-    from motionopt.study.runner import run_study
+    from motionopt.runs.runner import run_study
     from test_study_fakes import misbehaving_runner
 
     path = tmp_path / "s.yaml"

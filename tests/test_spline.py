@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline as ScipyBSpline
 
-from motionopt.spline import BSpline
+from motionopt.motion.spline import BSpline
 
 
 @pytest.mark.parametrize("degree,n", [(1, 4), (2, 5), (3, 4), (3, 9), (3, 15), (4, 12)])

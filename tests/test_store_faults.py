@@ -17,8 +17,8 @@ import pytest
 
 from motionopt.cli import main
 from motionopt.study.loader import load_study
-from motionopt.study.runner import run_study
-from motionopt.study.store import StudyStore
+from motionopt.runs.runner import run_study
+from motionopt.runs.store import StudyStore
 from test_study_fakes import files_runner
 
 STUDY = """\

@@ -6,9 +6,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motionopt.posture import posture_study
+from motionopt.optimize.posture import posture_study
 from motionopt.problem.build import build_problem
-from motionopt.problem.nlp import Transcription
+from motionopt.optimize.nlp import Transcription
 from motionopt.study.loader import load_study
 
 STUDIES = sorted((Path(__file__).resolve().parents[1] / "studies").glob("*.yaml"))

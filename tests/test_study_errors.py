@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from motionopt.errors import FieldError, UserError
+from motionopt.core.errors import FieldError, UserError
 from motionopt.study.checks import check_robot_names
 from motionopt.study.diagnostics import StudyError
 from motionopt.study.loader import load_study
@@ -280,14 +280,14 @@ def test_every_study_of_the_repository_validates(path):
     study = load_study(path)
     robots = check_robot_names(study)
     pytest.importorskip("motionopt.problem.build")
-    from motionopt.study.commands import _build_points
+    from motionopt.runs.commands import _build_points
 
     _build_points(study, robots)  # the optimizer's own checks (FieldError), no solve
 
 
 def test_field_errors_of_the_optimizer_are_located_by_validate_build(tmp_path):
     pytest.importorskip("motionopt.problem.build")
-    from motionopt.study.commands import _build_points
+    from motionopt.runs.commands import _build_points
 
     path = _write(tmp_path, BASE.replace("initial_posture: crouch",
                                          "initial_posture: {from: crouch, joints: {left_knee: 50.0}}"))

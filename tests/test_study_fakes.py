@@ -11,7 +11,7 @@ import signal
 import time
 from pathlib import Path
 
-from motionopt.errors import FieldError
+from motionopt.core.errors import FieldError
 
 
 def _log_call(out_dir: Path) -> None:
@@ -67,8 +67,8 @@ def files_runner(config, out_dir, warm_start):
 
     from motionopt.dashboard.examples import swing_motion
     from motionopt.model import load_robot
-    from motionopt.numeric import reference_from_joint_motion
-    from motionopt.solution import Solution
+    from motionopt.physics.numeric import reference_from_joint_motion
+    from motionopt.motion.solution import Solution
 
     robot = load_robot(config["robot"])
     t, q, qd, qdd = swing_motion(robot, duration=0.8, samples=41)
@@ -90,8 +90,8 @@ def _loads(folder):
     """What a warm start from `folder` would get: 'ok', or the error (pipeline.warm_start_x's rule)."""
     if not folder:
         return None
-    from motionopt.errors import UserError
-    from motionopt.solution import Solution
+    from motionopt.core.errors import UserError
+    from motionopt.motion.solution import Solution
 
     try:
         Solution.load(Path(folder) / "solution.npz")
@@ -106,7 +106,7 @@ def disk_runner(config, out_dir, warm_start):
     with open(os.environ["MOTIONOPT_TEST_CALLS"], "a", encoding="utf-8") as fh:
         fh.write(out_dir.name + "\n")
     kb = int(config["description"] or 0)
-    from motionopt.atomic import write_bytes_atomic
+    from motionopt.core.atomic import write_bytes_atomic
 
     write_bytes_atomic(out_dir / "payload.bin", b"\x5a" * (kb * 1024))
     return {"status": "converged", "objective": 1.0, "iterations": 3, "final_time": 0.8}

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from motionopt.errors import UserError
+from motionopt.core.errors import UserError
 from motionopt.study.loader import load_study
-from motionopt.study.runner import run_study
-from motionopt.study.store import StudyStore
+from motionopt.runs.runner import run_study
+from motionopt.runs.store import StudyStore
 from test_study_fakes import fake_runner, misbehaving_runner
 
 FAKES = fake_runner.__module__
@@ -128,7 +128,7 @@ def test_failures_timeouts_and_killed_points_do_not_stop_the_sweep(tmp_path):
     assert report.exit_code == 1
     assert len(_summaries(tmp_path / "out")) == len(modes)
     # A FieldError from the runner is located in the study file by the CLI's formatter.
-    from motionopt.study.commands import _point_error
+    from motionopt.runs.commands import _point_error
 
     point = next(p for p in study.points if p.config.description == "field")
     assert _point_error(study, point, by_mode["field"]).startswith(
@@ -238,8 +238,8 @@ def test_a_second_driver_on_the_same_store_is_refused(tmp_path):
 
 
 def test_workers_beyond_the_points_run_as_many_as_points_and_a_huge_count_is_refused(tmp_path, monkeypatch):
-    from motionopt.limits import LIMITS
-    from motionopt.study.executor import default_workers
+    from motionopt.core.limits import LIMITS
+    from motionopt.runs.executor import default_workers
 
     monkeypatch.delenv("MOTIONOPT_MAX_WORKERS_PER_CORE", raising=False)
     study = load_study(_write_study(tmp_path, "sweep:\n  grid: {friction.c_r: [10, 100]}\n"))

@@ -8,7 +8,7 @@ built and evaluated alone, the contact drift of an extra contact, and a criterio
 import numpy as np
 import pytest
 
-from motionopt.verify import PointNumeric, verify
+from motionopt.verify.verify import PointNumeric, verify
 
 from dense_cases import (bumped_coefficients, com_world, dense_grid, frame_world, hand_made_solution,
                          mini_problem, plant_upper_bound, with_bounds)

@@ -13,12 +13,12 @@ import importlib
 import sys
 
 from . import __version__
-from .errors import SolverFailure, StorageError, UserError, storage_error
+from .core.errors import SolverFailure, StorageError, UserError, storage_error
 
 # Modules that define `register(subparsers)`; each subcommand sets `func` via set_defaults.
 COMMAND_MODULES = (
     "motionopt.model.commands",
-    "motionopt.study.commands",
+    "motionopt.runs.commands",
     "motionopt.problem.commands",
     "motionopt.export.commands",
     "motionopt.dashboard.commands",
@@ -53,7 +53,7 @@ def _one_thread_blas() -> None:
     CoP ratio by 1e-4 and two of its instants. Set before any stage imports numpy."""
     import os
 
-    from .study.executor import blas_env
+    from .runs.executor import blas_env
 
     os.environ.update(blas_env())
 

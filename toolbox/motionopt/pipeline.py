@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import StorageError, UserError
+from .core.errors import StorageError, UserError
 
 PROGRESS_ENV = "MOTIONOPT_PROGRESS"  # set to 1 to stream IPOPT iterations to stderr
 
@@ -53,7 +53,7 @@ def continuation(problem, s_con, *, solver: dict, cache: dict, x0=None, progress
     Why: the regularised dry friction atan(c_r qd) is stiff at the study's c_r; measured on the
     Talos showcases, a soft stage first takes fewer iterations in total (docs/performance.md)."""
     from .geometry.constraint import run_through, with_pairs
-    from .phases import announce
+    from .core.phases import announce
 
     friction = problem.config.get("friction") or {}
     schedule = list(friction.get("continuation") or []) if problem.setup.friction else []
@@ -91,7 +91,7 @@ def relinearize(problem, outcome, forced=()):
 def relinearize_x(problem, x, s_con):
     """The problem linearized about a decision vector (a warm start)."""
     from .geometry.constraint import relinearized
-    from .solve import solution_from_x
+    from .optimize.solve import solution_from_x
 
     return relinearized(problem, solution_from_x(problem, x, s_con))
 
@@ -99,8 +99,8 @@ def relinearize_x(problem, x, s_con):
 def _timed_solve(phases, *args, **kwargs):
     """solve(*args, **kwargs) timed as the 'solve' phase, its compile and symbolic build moved to
     the 'compile' and 'build' phases."""
-    from .phases import Phases
-    from .solve import solve
+    from .core.phases import Phases
+    from .optimize.solve import solve
 
     phases = phases if phases is not None else Phases()
     with phases("solve"):
@@ -135,8 +135,8 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
 
     `phases` (a `phases.Phases`): announces each solve and dense check on its stream and times
     them (default: a silent one)."""
-    from .phases import Phases, announce
-    from .verify import verify
+    from .core.phases import Phases, announce
+    from .verify.verify import verify
 
     phases = phases if phases is not None else Phases(progress)
     disc = problem.config["discretization"]
@@ -252,14 +252,14 @@ def sample_reference(problem, sol, rate: float, meta: dict | None = None):
     """The optimized motion at controller rate, recomputed with Pinocchio numerics: rows at
     t_k = k / rate exactly, the end T as the last row (`reference.controller_times`: a grid row
     when T is within 1e-3 of a period of one, else a row at T); meta["grid"] says which."""
-    from .numeric import reference_from_joint_motion
-    from .reference import controller_times, grid_description
+    from .physics.numeric import reference_from_joint_motion
+    from .motion.reference import controller_times, grid_description
 
     t, at = controller_times(0.0, sol.T, rate)
     q, qd, qdd = sol.joints(at)
     setup = problem.setup
     if setup.closed_legs or setup.closed_arms:
-        from .numeric import close_chains
+        from .physics.numeric import close_chains
 
         for k in range(len(t)):
             q[k], qd[k], qdd[k] = close_chains(problem.robot, setup, q[k], qd[k], qdd[k])
@@ -278,16 +278,16 @@ def sample_reference(problem, sol, rate: float, meta: dict | None = None):
 def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> dict:
     """Solve one resolved study point into `out_dir`; return its summary record."""
     from .problem.build import build_problem
-    from .atomic import write_text_atomic
+    from .core.atomic import write_text_atomic
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     progress = _Tee(out_dir / "solve.log", os.environ.get(PROGRESS_ENV) == "1")
     t0 = time.perf_counter()
     try:
-        from .errors import SolverFailure
-        from .phases import Phases
-        from .posture import resolve_postures
+        from .core.errors import SolverFailure
+        from .core.phases import Phases
+        from .optimize.posture import resolve_postures
 
         phases = Phases(progress)
         try:
@@ -357,9 +357,9 @@ def _start_background_build(outcome, progress) -> None:
     that the run is done (problem.background_build; during the run it would share the cores)."""
     if not outcome.timing.get("optimized_queued"):
         return
-    from .cache import cache_dir
-    from .phases import announce
-    from .problem.background_build import start
+    from .core.cache import cache_dir
+    from .core.phases import announce
+    from .optimize.background_build import start
 
     pid = start(cache_dir("codegen"))
     if pid is not None:
@@ -371,7 +371,7 @@ def _geometry_summary(problem, sol, ver, progress) -> dict:
     """What the motion's geometry really is (1 kHz, coal and Pinocchio: geometry.report): the
     minimum self distance and ground clearance, and a carried object's grasp drift."""
     from .geometry.report import RATE, motion_geometry
-    from .phases import announce
+    from .core.phases import announce
 
     started = time.perf_counter()
     out = motion_geometry(problem, sol)
@@ -406,7 +406,7 @@ def warm_start_x(problem, folder) -> tuple[np.ndarray | None, str | None]:
     """(x0 from the finished point `folder`'s solution.npz, None), or (None, why not): a missing,
     truncated or corrupt file, or one that does not fit this problem, means a cold start, never a
     failed point."""
-    from .solution import Solution
+    from .motion.solution import Solution
 
     if not folder:
         return None, None
@@ -435,7 +435,7 @@ def _warm_x(problem, prev):
 
 def _downstream(problem, outcome, config, out_dir: Path, summary: dict, progress, phases=None):
     """Reference at controller rate, post-processing report, exports (each failure is recorded)."""
-    from .phases import Phases, announce
+    from .core.phases import Phases, announce
 
     phases = phases if phases is not None else Phases(progress)
     post_cfg = config.get("post") or {}
@@ -489,7 +489,7 @@ def _with_plant(ref, problem, config: dict):
 def _simulate(sim_cfg: dict, out_dir: Path, summary: dict, progress) -> None:
     """The simulation stage on the point folder; its verdict into the summary (a UserError
     becomes `simulate_error`)."""
-    from .phases import announce
+    from .core.phases import announce
     from .simulate.run import simulate_result, summary_of
 
     try:
@@ -547,7 +547,7 @@ def describe_failure(entry: dict) -> str:
 
 def _export(config, formats, ref, out_dir: Path, summary: dict, progress) -> None:
     """The study's exports into out_dir/export (a UserError becomes `exports_error`)."""
-    from .phases import announce
+    from .core.phases import announce
 
     try:
         from .export import export_reference

@@ -1,7 +1,7 @@
 """Safe YAML loading that remembers where every value came from, for errors that name file and line.
 
 Only plain data is built (yaml.SafeLoader, and only the tags of plain mappings, lists and scalars:
-no sets, dates, binary or custom tags), within the size limits of `motionopt.limits` (a regular file
+no sets, dates, binary or custom tags), within the size limits of `motionopt.core.limits` (a regular file
 of bounded size, bounded nesting and alias expansion), all checked before anything is constructed.
 `Located.where(path)` turns a dotted field path into "file:line" so any stage can say exactly which
 line is wrong.
@@ -241,7 +241,7 @@ def read_text_limited(path: Path, *, what: str = "file") -> str:
 
 def load_yaml(path: str | os.PathLike, *, what: str = "file") -> Located:
     """Load one YAML file as plain data with line numbers; UserError on anything malformed, on
-    anything but plain data, and past the size limits (`motionopt.limits`)."""
+    anything but plain data, and past the size limits (`motionopt.core.limits`)."""
     path = Path(path)
     text = read_text_limited(path, what=what)
     loader = None

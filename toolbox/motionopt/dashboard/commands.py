@@ -65,7 +65,7 @@ def _load(args):
     """(cases, robot) from the command line, every mistake as one UserError."""
     from dataclasses import replace
 
-    from ..errors import UserError
+    from ..core.errors import UserError
     from ..model import load_robot
     from .series import load_case
 
@@ -108,7 +108,7 @@ def _results(paths: list) -> list:
             continue
         kept.append(item)
     if not kept:
-        from ..errors import UserError
+        from ..core.errors import UserError
 
         raise UserError("no results to compare (only report folders were given)")
     return kept
@@ -142,7 +142,7 @@ def default_name(cases) -> str:
 
 
 def _dashboard(args) -> int:
-    from ..errors import UserError
+    from ..core.errors import UserError
 
     if args.bind is not None and not (args.serve or args.web):
         raise UserError("--bind only goes with --serve or --web")
@@ -152,7 +152,7 @@ def _dashboard(args) -> int:
     from . import rerun_dashboard as rd
 
     if not (args.save or args.serve or args.web or args.connect is not None):
-        from ..study.report import reports_dir, shown_path
+        from ..runs.report import reports_dir, shown_path
 
         args.save = shown_path(reports_dir(default_name(cases)).with_suffix(".rrd"))
     if args.save:
@@ -174,7 +174,7 @@ def _report(args) -> int:
     from .report import write_report
 
     if not args.out:
-        from ..study.report import reports_dir, shown_path
+        from ..runs.report import reports_dir, shown_path
 
         args.out = shown_path(reports_dir(default_name(cases)))
     import sys

@@ -45,7 +45,7 @@ def friction_comparison(robot: RobotModel, *, support: str | None = None, c_r: f
                         duration: float = 2.0, samples: int = 101, amplitude: float = 0.08,
                         posture: str | None = None) -> list[Case]:
     """Two cases of the same motion: "friction on" (c_r) and "friction off"."""
-    from ..numeric import reference_from_joint_motion
+    from ..physics.numeric import reference_from_joint_motion
 
     if support is None and robot.floating_base:
         support = next(iter(robot.contacts))
@@ -63,7 +63,7 @@ def perturbed_motion(reference, *, lag: float = 0.05, tilt: float = 0.15, oversa
     without a plant: the reference's joints `lag` s late, torques 10 % lower, the base tipping
     about the world y axis (through the origin) by up to `tilt` rad at the end, on a grid
     `oversample` times finer. Its CoM is the reference's, turned with the base."""
-    from ..reference import Reference
+    from ..motion.reference import Reference
 
     t = np.linspace(reference.t[0], reference.t[-1], oversample * (len(reference.t) - 1) + 1)
     late = np.clip(t - lag, reference.t[0], reference.t[-1])

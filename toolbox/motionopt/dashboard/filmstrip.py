@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_path
+from ..core.atomic import atomic_path
 from ..model.robot import RobotModel
-from ..reference import Reference
+from ..motion.reference import Reference
 from .offscreen import (ELEVATION, FRAME_H, FRAME_W, RenderUnavailable, Stage, build_scene,
                         camera_axes, choose_backend, close_up, fit_camera, last_line, project,
                         shape_reach)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_path, write_text_atomic
+from ..core.atomic import atomic_path, write_text_atomic
 from .series import (ENERGY_LABELS, ENERGY_TERMS, RATIO_KINDS, as_cases, case_color, compute_all,
                      joint_tracking_error, joint_units, readable)
 from .text import summary_markdown

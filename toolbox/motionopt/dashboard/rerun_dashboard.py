@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_path
-from ..errors import UserError
+from ..core.atomic import atomic_path
+from ..core.errors import UserError
 from . import paths
 from .blueprint import build_blueprint
 from .robot3d import body_positions, load_visual, shape_poses

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 from ..model.robot import RobotModel
-from ..reference import Reference
+from ..motion.reference import Reference
 
 
 @dataclass(frozen=True)

@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 from ..model.robot import RobotModel
-from ..reference import Reference
+from ..motion.reference import Reference
 
 # Contacts with a normal force below this [N] carry no load (no CoP, not in the support polygon).
 FZ_LOADED = 1e-6
@@ -385,7 +385,7 @@ def load_case(path: str | Path, label: str | None = None) -> Case:
             summary = json.loads(sfile.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise UserError(f"cannot read summary ({exc})", source=str(sfile)) from None
-        from ..summary import summary_problem
+        from ..motion.summary import summary_problem
 
         problem = summary_problem(summary, in_store=False)
         if problem:  # wrong field types would fail somewhere in the panels instead

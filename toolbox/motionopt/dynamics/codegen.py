@@ -17,8 +17,8 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from ..cache import cache_dir, content_hash, record_hash, verify_cached
-from ..errors import UserError
+from ..core.cache import cache_dir, content_hash, record_hash, verify_cached
+from ..core.errors import UserError
 
 DEFAULT_OPT = "-O1"  # measured: compiles ~15x faster than -O2 for the 36-dof Jacobian, runs as fast
 

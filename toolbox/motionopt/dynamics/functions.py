@@ -79,7 +79,7 @@ class SymbolicModel:
         if contact not in self.robot.contacts:
             from difflib import get_close_matches
 
-            from ..errors import UserError
+            from ..core.errors import UserError
 
             hint = get_close_matches(contact, list(self.contacts), n=1)
             extra = f" (did you mean '{hint[0]}'?)" if hint else ""

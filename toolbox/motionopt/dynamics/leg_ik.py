@@ -12,7 +12,7 @@ about z, x, y whose axes meet at the hip point, a knee about y below it, an ankl
 whose axes meet at the ankle point, straight thigh and shank along -z at the zero posture. `leg_chain`
 checks that on the kinematic tree and says which condition fails.
 
-The formulas work on casadi SX (and DM/floats) alike; `motionopt.numeric.close_legs` is the
+The formulas work on casadi SX (and DM/floats) alike; `motionopt.physics.numeric.close_legs` is the
 Pinocchio twin (Newton iterations on the foot placement) the results are verified against.
 """
 

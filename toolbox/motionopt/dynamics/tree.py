@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import UserError
+from ..core.errors import UserError
 
 FREE_FLYER = "free-flyer"
 REVOLUTE = "revolute"

@@ -26,7 +26,7 @@ def export_reference(reference, out_dir: str | os.PathLike, formats=DEFAULT_FORM
 
     Parameters
     ----------
-    reference : motionopt.reference.Reference
+    reference : motionopt.motion.reference.Reference
         The sampled motion (never modified).
     out_dir : path
         Folder for the outputs (created if missing). Every file is written atomically.
@@ -50,7 +50,7 @@ def export_reference(reference, out_dir: str | os.PathLike, formats=DEFAULT_FORM
         joint name -> "rad" (revolute, default) or "m" (prismatic); overrides
         `reference.meta["joint_units"]`.
     """
-    from ..errors import UserError
+    from ..core.errors import UserError
 
     wanted = list(dict.fromkeys(formats))
     unknown = [f for f in wanted if f not in FORMATS]

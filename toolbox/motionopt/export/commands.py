@@ -36,8 +36,8 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from ..errors import UserError
-    from ..reference import Reference
+    from ..core.errors import UserError
+    from ..motion.reference import Reference
     from . import DEFAULT_FORMATS, export_reference
 
     result = Path(args.result)

@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_text_atomic
-from ..errors import UserError
+from ..core.atomic import write_text_atomic
+from ..core.errors import UserError
 from .columns import check_name, resolve_joint_units
 from .tables import grid_sidecar, provenance, sample_rate, write_json
 

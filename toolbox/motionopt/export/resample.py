@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 
 
 def hermite_slopes(t: np.ndarray, y: np.ndarray, derivative: np.ndarray | None = None) -> np.ndarray:
@@ -53,7 +53,7 @@ def resample(reference, rate: float, interpolation: str = "hermite"):
 
     meta gains "export_rate_hz", "grid" (`reference.grid_description`) and "resampled_from_samples".
     """
-    from ..reference import controller_times, grid_description
+    from ..motion.reference import controller_times, grid_description
 
     try:
         rate = float(rate)
@@ -62,7 +62,7 @@ def resample(reference, rate: float, interpolation: str = "hermite"):
     if not np.isfinite(rate) or rate <= 0:
         raise UserError(f"rate must be a positive number of Hz, not {rate!r}", field="rate")
     t = reference.t
-    from ..limits import LIMITS, human_bytes
+    from ..core.limits import LIMITS, human_bytes
 
     samples, cap = (float(t[-1]) - float(t[0])) * rate + 1, LIMITS["samples"].value()
     if samples > cap:  # checked before the grid is allocated

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_text_atomic
-from ..errors import UserError
+from ..core.atomic import write_text_atomic
+from ..core.errors import UserError
 from .columns import column_values, parse_header, resolve_joint_units, table_columns
 
 TABLE_FORMAT = "motionopt.table/1"
@@ -60,7 +60,7 @@ def sample_rate(t: np.ndarray, meta: dict | None = None) -> float | None:
 def grid_of(reference) -> dict | None:
     """How the rows' times were made (`reference.grid_description`): from meta["grid"], else
     worked out from the times when they are a controller grid, else None."""
-    from ..reference import grid_description
+    from ..motion.reference import grid_description
 
     grid = reference.meta.get("grid")
     if isinstance(grid, dict):
@@ -125,7 +125,7 @@ def sidecar(reference, file_name: str, columns, fmt: str = TABLE_FORMAT, **extra
 
 def grid_sidecar(reference) -> dict | None:
     """The sidecar's "grid" field: `grid_of` plus its sentence ("text")."""
-    from ..reference import grid_sentence
+    from ..motion.reference import grid_sentence
 
     grid = grid_of(reference)
     return None if grid is None else {**grid, "text": grid_sentence(grid)}
@@ -150,7 +150,7 @@ def write_csv(reference, path: str | os.PathLike, *, joint_units: dict[str, str]
 
 def read_csv(path: str | os.PathLike):
     """Read a CSV written by `write_csv` (and its sidecar when present) back into a Reference."""
-    from ..reference import Reference
+    from ..motion.reference import Reference
 
     path = Path(path)
     try:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 
 
 @dataclass(frozen=True)
@@ -316,8 +316,8 @@ def support_subset(vertices: np.ndarray) -> tuple[np.ndarray, float]:
 def cached_support_subset(vertices: np.ndarray) -> tuple[np.ndarray, float]:
     """`support_subset`, kept in the per-user cache by the hull's content (0.1 s per body to
     compute: 3 s for Talos at every process start otherwise)."""
-    from ..atomic import atomic_path
-    from ..cache import cache_dir, content_hash
+    from ..core.atomic import atomic_path
+    from ..core.cache import cache_dir, content_hash
 
     V = np.ascontiguousarray(vertices, dtype=float)
     key = content_hash(V.tobytes(), f"{SUPPORT_TOLERANCE}|{SUPPORT_MAX}|{SUPPORT_DIRECTIONS}|"

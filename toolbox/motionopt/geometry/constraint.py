@@ -117,7 +117,7 @@ def soft_support(cm: CollisionModel, b: int, beta: float, hull: bool = False) ->
     vertices = cm.bodies[b].vertices if hull else cm.bodies[b].support_set
     key = (cm.robot, b, float(beta), vertices.tobytes())
     if key not in _SOFT_SUPPORT:
-        from ..cache import content_hash
+        from ..core.cache import content_hash
 
         c = ca.SX.sym("c", 3)
         x = ca.mtimes(ca.DM(vertices), c)
@@ -171,7 +171,7 @@ def collision_block(spec: dict, ctx, path, linearization: Linearization | None =
     def expr(pt, pp):
         return pair_gaps(pt, cm, active, frames, pp, beta)
 
-    from ..cache import content_hash
+    from ..core.cache import content_hash
 
     block = Block(name=spec.get("name") or "self_collision", family="self_collision", expr=expr,
                   lb=np.full(len(active), margin), ub=np.full(len(active), np.inf),
@@ -215,7 +215,7 @@ def default_linearization(ctx) -> Linearization:
 def support_configuration(robot, setup, qj) -> np.ndarray:
     """Full configuration of joint values qj with the base holding the support contact still
     (closing legs solved), or the fixed-base configuration."""
-    from ..numeric import close_chains, support_base_state
+    from ..physics.numeric import close_chains, support_base_state
 
     qj = np.asarray(qj, float)
     if not robot.floating_base or setup.support is None:

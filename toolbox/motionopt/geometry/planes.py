@@ -94,7 +94,7 @@ def chosen_pairs(cm, linearization, margin: float, activation: float, forced=())
 def plane_block(spec: dict, ctx, forced=(), points=()):
     """The study's self_collision term with plane variables, as a Block (None: no pair);
     `points`: a fixed finer grid the rows also hold on."""
-    from ..cache import content_hash
+    from ..core.cache import content_hash
     from ..problem.terms import Block
 
     robot = ctx.robot

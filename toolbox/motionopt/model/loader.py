@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import UserError, did_you_mean
-from ..yamlio import Located, Section, load_yaml
+from ..core.errors import UserError, did_you_mean
+from ..core.yamlio import Located, Section, load_yaml
 from .packaged import package_root_for, packaged_file
 from .robot import Actuators, Contact, RobotModel, Sole
 
@@ -146,7 +146,7 @@ def _resolve_source(doc: Located, path: tuple, spec, robot_dir: Path) -> Path:
 
 def _check_model_file(doc: Located, path: tuple, file: Path, what: str) -> Path:
     """A URDF / SRDF that Pinocchio may read: a regular file within the model_bytes limit."""
-    from ..limits import LIMITS
+    from ..core.limits import LIMITS
 
     cap = LIMITS["model_bytes"].value()
     size = file.stat().st_size

@@ -11,7 +11,7 @@ import importlib.metadata as metadata
 from functools import lru_cache
 from pathlib import Path, PurePosixPath
 
-from ..errors import UserError
+from ..core.errors import UserError
 
 
 @lru_cache(maxsize=None)

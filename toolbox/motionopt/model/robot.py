@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..yamlio import Section
+from ..core.yamlio import Section
 
 
 @dataclass(frozen=True)
@@ -146,7 +146,7 @@ class RobotModel:
         try:
             return self.joint_names.index(name)
         except ValueError:
-            from ..errors import UserError, did_you_mean
+            from ..core.errors import UserError, did_you_mean
 
             extra = did_you_mean(name, self.joint_names)
             raise UserError(f"unknown joint '{name}' for robot '{self.name}'{extra}") from None
@@ -155,7 +155,7 @@ class RobotModel:
         """Pinocchio frame id of a frame name, or UserError naming the unknown frame."""
         if self.model.existFrame(name):
             return int(self.model.getFrameId(name))
-        from ..errors import UserError, did_you_mean
+        from ..core.errors import UserError, did_you_mean
 
         names = [f.name for f in self.model.frames]
         extra = did_you_mean(name, names)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_path
+from ..core.atomic import atomic_path
 
 _ARRAYS = ("t", "q", "qd", "qdd", "base_pose", "base_twist", "base_acc", "tau", "tau_friction",
            "com", "zmp")
@@ -165,10 +165,10 @@ class Reference:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Reference":
-        from .errors import UserError
+        from ..core.errors import UserError
 
-        from .checksums import verify_beside
-        from .npzfile import read_npz
+        from ..core.checksums import verify_beside
+        from ..core.npzfile import read_npz
 
         path = Path(path)
         verify_beside(path)  # a point's reference.npz: its content as the point recorded it

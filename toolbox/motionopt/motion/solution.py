@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_path
+from ..core.atomic import atomic_path
 from .spline import BSpline
 
 
@@ -22,7 +22,7 @@ class Solution:
     B-spline wrenches of extra contacts (contact -> (n_coef, 6), contact frame). x is the raw NLP
     vector (warm starts); s_con the constraint points the solve used. closed_joints: joints of legs
     closing a contact (closed-form IK from the others): their coefficients are placeholders and
-    `motionopt.numeric.close_legs` (or reference.npz, which has them) gives their motion."""
+    `motionopt.physics.numeric.close_legs` (or reference.npz, which has them) gives their motion."""
 
     joint_names: tuple[str, ...]
     degree: int
@@ -71,10 +71,10 @@ class Solution:
 
     @classmethod
     def load(cls, path: str | Path) -> "Solution":
-        from .errors import UserError
+        from ..core.errors import UserError
 
-        from .checksums import verify_beside
-        from .npzfile import read_npz
+        from ..core.checksums import verify_beside
+        from ..core.npzfile import read_npz
 
         verify_beside(path)  # a point's solution.npz: its content as the point recorded it
         d = read_npz(path, "solution")

@@ -1,5 +1,5 @@
 """The fields of a point's summary.json and the types its readers rely on: one contract for the
-store that writes and checks it (study/store.py) and the dashboard that reads one beside a loose
+store that writes and checks it (runs/store.py) and the dashboard that reads one beside a loose
 reference (dashboard/series.py).
 
 Its own module, below both, so the dashboard does not import the study store (a later stage).

@@ -8,7 +8,7 @@ renames each library into place (`dynamics.codegen._build`: later runs load it i
 one) and removes its job; it exits when the queue is empty. A job that fails to compile is dropped
 and logged in `pending/failed.log`: the quick library stays in use.
 
-    python -m motionopt.problem.background_build <cache>/codegen     # what start() runs
+    python -m motionopt.optimize.background_build <cache>/codegen     # what start() runs
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def start(codegen: Path) -> int | None:
     runs yet (and $MOTIONOPT_BACKGROUND_BUILD is not 0); returns its pid, or None."""
     if os.environ.get(DISABLE_ENV, "").strip() == "0" or not jobs(codegen) or running(codegen):
         return None
-    proc = subprocess.Popen([sys.executable, "-m", "motionopt.problem.background_build", str(codegen)],
+    proc = subprocess.Popen([sys.executable, "-m", "motionopt.optimize.background_build", str(codegen)],
                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True, close_fds=True)
     return proc.pid
@@ -70,8 +70,8 @@ def run(codegen: Path) -> int:
     import fcntl
 
     from ..dynamics.codegen import _build
-    from ..cache import verify_cached
-    from ..errors import UserError
+    from ..core.cache import verify_cached
+    from ..core.errors import UserError
 
     try:
         os.nice(19)

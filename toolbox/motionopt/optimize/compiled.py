@@ -31,11 +31,11 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..atomic import write_text_atomic
-from ..cache import cache_dir, content_hash, verify_cached
+from ..core.atomic import write_text_atomic
+from ..core.cache import cache_dir, content_hash, verify_cached
 from ..dynamics.codegen import DEFAULT_OPT, _build, compiler_command
-from ..errors import UserError
-from ..phases import announce
+from ..core.errors import UserError
+from ..core.phases import announce
 
 HEARTBEAT = 5.0  # s: a compile that runs longer says so at this period
 COMPILE_ENV = "MOTIONOPT_COMPILE"

@@ -19,13 +19,13 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..cache import content_hash, verify_cached
-from .build import MotionProblem
+from ..core.cache import content_hash, verify_cached
+from ..problem.build import MotionProblem
 from .compiled import OPTIMIZED, Build, LibraryBuilder, choose, compile_mode, generate
 from .compiled import load as load_external
 from .hessians import HESSIANS
-from .point import PointSymbols
-from .terms import Block
+from ..problem.point import PointSymbols
+from ..problem.terms import Block
 
 _KEY = 1e-9
 # The curvature's optimized build: casadi's avoid_stack (work values in the work array): measured
@@ -304,7 +304,7 @@ class Transcription:
         self._queued = 0
         new = [g for g in self.groups if self._key("group", *g.signature) not in self.cache]
         if new and self.progress is not None:
-            from ..phases import announce
+            from ..core.phases import announce
 
             n_pts = sum(len(g.s) for g in new)
             announce(self.progress, "build", f"the NLP's per-point functions: {len(new)} group"
@@ -327,7 +327,7 @@ class Transcription:
             self.timing["libraries_built"] += len(built)
             self.timing.setdefault("libraries", {}).update(built)
         elif loads and self.progress is not None:
-            from ..phases import announce
+            from ..core.phases import announce
 
             announce(self.progress, "compile", f"none needed: {len(loads)} librar"
                      f"{'y' if len(loads) == 1 else 'ies'} of generated C already built (once per "
@@ -884,7 +884,7 @@ class Transcription:
         """x with this transcription's own variables: the layout's part of x, then the values of
         x's own variables with the same key (`keys`: the aux_keys of x's transcription), the rest
         from each block's `aux_init` at the layout part's solution."""
-        from ..solve import solution_from_x
+        from .solve import solution_from_x
 
         x = np.asarray(x, float)
         n = self.layout.n_x

@@ -13,7 +13,7 @@ import copy
 
 import numpy as np
 
-from .errors import FieldError
+from ..core.errors import FieldError
 
 
 def posture_study(config: dict, name: str) -> dict:
@@ -82,7 +82,7 @@ def _object_masses(motion: dict) -> list:
 
 def solve_posture(config: dict, name: str, progress=None):
     """(posture spec usable as initial/final_posture, summary dict) for posture `name`."""
-    from .problem.build import build_problem
+    from ..problem.build import build_problem
 
     static = posture_study(config, name)
     try:
@@ -93,7 +93,7 @@ def solve_posture(config: dict, name: str, progress=None):
     robot = problem.robot
     q = out.solution.joints(np.array([0.0]))[0][0]
     if problem.setup.closed_legs or problem.setup.closed_arms:
-        from .numeric import close_chains
+        from ..physics.numeric import close_chains
 
         q = close_chains(robot, problem.setup, q, 0 * q, 0 * q)[0]
     q = np.clip(q, robot.lower, robot.upper)  # IPOPT may relax bounds by ~1e-8
@@ -102,7 +102,7 @@ def solve_posture(config: dict, name: str, progress=None):
     if robot.floating_base:  # keep the world of the static solve: where its support foot is
         import pinocchio as pin
 
-        from .problem.build import base_from_support
+        from ..problem.build import base_from_support
 
         setup = problem.setup
         q_full = base_from_support(robot, robot.configuration(q), robot.contacts[setup.support].frame_id,
@@ -123,9 +123,9 @@ def _solve_static(problem, static: dict, name: str, progress, rounds: int = 4):
     the check found too close (a posture is usually far from the posture it starts from)."""
     import dataclasses
 
-    from .geometry.constraint import relinearized
+    from ..geometry.constraint import relinearized
     from .solve import solve
-    from .verify import verify
+    from ..verify.verify import verify
 
     s_con = np.linspace(0.0, 1.0, 2)
     blocks = [b for b in problem.terms.blocks if b.family != "self_collision"]
@@ -154,14 +154,14 @@ def _inner_path(path: tuple) -> tuple:
 def resolve_postures(config: dict, progress=None) -> tuple[dict, dict]:
     """Copy of `config` whose initial/final postures that name solved postures are replaced by
     their solutions; plus {name: summary}. A posture that does not converge is a SolverFailure."""
-    from .errors import SolverFailure
+    from ..core.errors import SolverFailure
 
     motion = config["motion"]
     names = [n for n in (motion.get("initial_posture"), motion.get("final_posture"))
              if isinstance(n, str) and n in (config.get("postures") or {})]
     if not names:
         return config, {}
-    from .phases import announce
+    from ..core.phases import announce
 
     config = copy.deepcopy(config)
     summaries = {}

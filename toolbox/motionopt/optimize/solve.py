@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .phases import announce
-from .problem.build import MotionProblem
-from .problem.nlp import Transcription
-from .solution import Solution
+from ..core.phases import announce
+from ..problem.build import MotionProblem
+from .nlp import Transcription
+from ..motion.solution import Solution
 
 _STATUS = {
     "Solve_Succeeded": "converged",
@@ -250,7 +250,7 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     except RuntimeError as exc:  # IPOPT checks option values against each other when it starts
         if "Invalid options were detected by Ipopt" not in str(exc):
             raise
-        from .errors import UserError
+        from ..core.errors import UserError
 
         raise UserError("IPOPT refused the solver options (a value inconsistent with another "
                         "option; solver.print_level: 5 prints which, in point.log)") from None

@@ -12,8 +12,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from .model.robot import Contact, RobotModel
-from .reference import Reference
+from ..model.robot import Contact, RobotModel
+from ..motion.reference import Reference
 
 
 def friction_torque(qd: np.ndarray, u_v: np.ndarray, u_d: np.ndarray, c_r: float) -> np.ndarray:
@@ -73,8 +73,8 @@ def close_legs(robot: RobotModel, setup, qj, vj, aj, *, tol: float = 1e-12, max_
     import casadi as ca
     import pinocchio as pin
 
-    from .dynamics.leg_ik import leg_angles
-    from .errors import UserError
+    from ..dynamics.leg_ik import leg_angles
+    from ..core.errors import UserError
 
     if not setup.closed_legs:
         return qj, vj, aj
@@ -151,8 +151,8 @@ def close_chains(robot: RobotModel, setup, qj, vj, aj, *, tol: float = 1e-12, ma
     started from the closed form. `data`: a scratch workspace of the caller's, else a new one."""
     import casadi as ca
 
-    from .dynamics.arm_ik import arm_angles
-    from .errors import UserError
+    from ..dynamics.arm_ik import arm_angles
+    from ..core.errors import UserError
 
     qj, vj, aj = close_legs(robot, setup, qj, vj, aj, tol=tol, max_iter=max_iter, data=data)
     if not setup.closed_arms:
@@ -432,7 +432,7 @@ def _holding(robot: RobotModel, hands: list[str], mass: float, inertia: np.ndarr
     """`with_object`'s copy of the robot, from each hand's hand-to-object placement `hMo`."""
     import pinocchio as pin
 
-    from .model.robot import Grasp
+    from ..model.robot import Grasp
 
     model = robot.model.copy()
     fids = [robot.frame_id(h) for h in hands]

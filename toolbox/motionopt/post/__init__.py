@@ -19,7 +19,7 @@ Public API (docs/post.md):
   (`python -m motionopt.post post.json`).
 """
 
-from ..jsonsafe import json_safe
+from ..core.jsonsafe import json_safe
 from .limits import check_limits
 from .options import PostOptions
 from .report import post_process, write_post_report

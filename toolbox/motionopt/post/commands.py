@@ -54,11 +54,11 @@ def repost(folder, progress=None) -> dict:
 
     import yaml
 
-    from ..atomic import write_text_atomic
-    from ..checksums import folder_checksums, verify_beside
-    from ..errors import UserError
-    from ..phases import announce
-    from ..study.store import StudyStore
+    from ..core.atomic import write_text_atomic
+    from ..core.checksums import folder_checksums, verify_beside
+    from ..core.errors import UserError
+    from ..core.phases import announce
+    from ..runs.store import StudyStore
 
     folder = Path(folder)
     store, digest = StudyStore(folder.parent), folder.name
@@ -77,7 +77,7 @@ def repost(folder, progress=None) -> dict:
         config = yaml.safe_load((folder / "config.yaml").read_text(encoding="utf-8")) or {}
         post_cfg = config.get("post") or {}
         from ..problem.build import saved_robot
-        from ..reference import Reference
+        from ..motion.reference import Reference
 
         verify_beside(folder / "reference.npz")
         ref = Reference.load(folder / "reference.npz")
@@ -85,7 +85,7 @@ def repost(folder, progress=None) -> dict:
         # the robot the point was optimized for, from its files alone: no posture solve, no
         # problem built, no IPOPT after the optimizer
         robot = saved_robot(config, ref.meta.get("object"))
-        from ..phases import Phases
+        from ..core.phases import Phases
         from ..pipeline import _post
 
         fields: dict = {}

@@ -18,7 +18,7 @@ STANDING = 1e-3         # m: a sole whose corners are all this close to the grou
 
 
 def _configurations(reference, robot, support, t):
-    from ..numeric import support_base_state
+    from ..physics.numeric import support_base_state
     from .physics import support_placement
     from .resample import HermitePath
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import numeric
+from ..physics import numeric
 
 
 def _intervals(robot, qd):

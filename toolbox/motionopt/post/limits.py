@@ -153,7 +153,7 @@ def check_limits(reference, robot, *, tol: float = DEFAULT_TOL, unloaded: float 
     """
     names = list(reference.joint_names)
     if tuple(names) != tuple(robot.joint_names):
-        from ..errors import UserError
+        from ..core.errors import UserError
 
         raise UserError(f"reference joints do not match robot '{robot.name}' joints")
     t = reference.t

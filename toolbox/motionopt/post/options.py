@@ -18,8 +18,8 @@ from difflib import get_close_matches
 
 import numpy as np
 
-from ..errors import UserError
-from ..limits import LIMITS
+from ..core.errors import UserError
+from ..core.limits import LIMITS
 from .limits import DEFAULT_TOL
 
 
@@ -330,7 +330,7 @@ def robot_option_problems(checks: dict, robot) -> list[tuple[tuple, str]]:
             named += [((key, i), v) for i, v in enumerate(value) if isinstance(v, str)]
         elif key == "transition_contacts" and isinstance(value, str) and value not in ("stance", "motion"):
             named.append(((key,), value))
-    from ..errors import did_you_mean
+    from ..core.errors import did_you_mean
 
     for path, name in named:
         if name not in contacts:

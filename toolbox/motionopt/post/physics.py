@@ -1,4 +1,4 @@
-"""Pinocchio pieces the post-processing needs beyond `motionopt.numeric`.
+"""Pinocchio pieces the post-processing needs beyond `motionopt.physics.numeric`.
 
 * `contact_setup`: which contact holds the robot and which others carry wrenches, from arguments or
   `reference.meta` ("support", "others", "friction", "c_r").
@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import numeric
-from ..errors import UserError
+from ..physics import numeric
+from ..core.errors import UserError
 
 DEFAULT_MOMENT_LENGTH = 0.1  # m, scale of moments against forces in the least-squares split
 

@@ -22,7 +22,7 @@ reported with joint, ratio and time ("advisory"), outside toppra's sets and the 
 post.json`) prints it as text. The options and their parsers are in `options.py`.
 
 It writes nothing: `write_post_report(path, report)` does, atomically. Every number is JSON-safe
-(NaN and infinities become null, `motionopt.jsonsafe`).
+(NaN and infinities become null, `motionopt.core.jsonsafe`).
 """
 
 from __future__ import annotations
@@ -33,8 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_text_atomic
-from ..jsonsafe import json_safe
+from ..core.atomic import write_text_atomic
+from ..core.jsonsafe import json_safe
 from .failures import collect_advisory, collect_failures
 from .limits import check_limits
 from .options import resolve_options

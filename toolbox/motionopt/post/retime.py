@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import numeric
-from ..errors import UserError
+from ..physics import numeric
+from ..core.errors import UserError
 from .limits import DEFAULT_TOL, check_limits, summary
 from .physics import (DEFAULT_MOMENT_LENGTH, WrenchSplit, contact_setup, friction_setup, full_state,
                       support_placement)

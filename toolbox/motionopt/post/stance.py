@@ -11,7 +11,7 @@ from difflib import get_close_matches
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .physics import STANCE_MATCH_TOL, contact_placements, on_ground, support_placement
 
 

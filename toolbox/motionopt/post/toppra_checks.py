@@ -55,7 +55,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .limits import DEFAULT_TOL, worst
 from .physics import (DEFAULT_MOMENT_LENGTH, contact_setup, derived_accel_limits, friction_setup,
                       support_placement)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import numeric
+from ..physics import numeric
 from .physics import WrenchSplit, full_state, support_inverse_dynamics
 
 

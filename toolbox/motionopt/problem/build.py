@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import FieldError, did_you_mean
+from ..core.errors import FieldError, did_you_mean
 from ..model import load_robot
 from ..model.robot import RobotModel
-from ..spline import BSpline
+from ..motion.spline import BSpline
 from .layout import Layout, build_layout
 from .setup import MotionSetup, world_placements
 from .terms import CONSTRAINTS, CRITERIA, Terms, closure_blocks
@@ -294,8 +294,8 @@ def saved_robot(config: dict, object_meta: dict | None, *, base_dir: Path | None
     """The robot `build_problem` made for a finished point, from its config.yaml and its
     reference's carried object (`reference.meta["object"]`, placements included): what the stages
     after the optimizer need, without solving postures or building the problem."""
-    from ..errors import UserError
-    from ..numeric import with_object_meta
+    from ..core.errors import UserError
+    from ..physics.numeric import with_object_meta
 
     robot = _robot_with_masses(config, base_dir)
     if not (config.get("motion") or {}).get("object"):
@@ -308,7 +308,7 @@ def saved_robot(config: dict, object_meta: dict | None, *, base_dir: Path | None
 
 def _robot_with_masses(config: dict, base_dir: Path | None, robot: RobotModel | None = None) -> RobotModel:
     """The study's robot (loaded unless given) with its motion.extra_masses merged in."""
-    from ..numeric import with_extra_masses
+    from ..physics.numeric import with_extra_masses
 
     if robot is None:
         robot = load_robot(_robot_path(config["robot"], base_dir))
@@ -364,7 +364,7 @@ def _carried_object(robot: RobotModel, spec: dict, q_init: np.ndarray):
     world's axes, at the initial posture."""
     import pinocchio as pin
 
-    from ..numeric import object_inertia, with_object
+    from ..physics.numeric import object_inertia, with_object
 
     path = ("motion", "object")
     hands = list(spec.get("hands") or [])

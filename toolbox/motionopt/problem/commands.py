@@ -26,8 +26,8 @@ def _run(args) -> int:
 
     import yaml
 
-    from ..errors import FieldError, UserError
-    from ..posture import solve_posture
+    from ..core.errors import FieldError, UserError
+    from ..optimize.posture import solve_posture
     from ..study.loader import load_study
 
     study = load_study(args.study)

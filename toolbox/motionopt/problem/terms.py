@@ -14,7 +14,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from ..errors import FieldError
+from ..core.errors import FieldError
 from ..model.robot import Sole
 from ..study.values import GRID_FACTOR
 
@@ -514,7 +514,7 @@ def _ground_clearance(spec, ctx, path, terms):
     ramp = float(spec.get("ramp", 0.2))
     for k, cname in enumerate(names):
         if cname not in robot.contacts:
-            from ..errors import did_you_mean
+            from ..core.errors import did_you_mean
 
             raise FieldError(path + ("contacts", k), f"robot '{robot.name}' has no contact '{cname}'"
                              + did_you_mean(str(cname), list(robot.contacts)))

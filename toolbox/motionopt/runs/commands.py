@@ -72,9 +72,9 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .checks import check_linear_solvers, check_robot_names
+    from ..study.checks import check_linear_solvers, check_robot_names
     from .executor import check_workers
-    from .loader import load_study
+    from ..study.loader import load_study
     from .runner import DEFAULT_RUNNER, run_study
 
     check_workers(args.workers, "--workers")  # before the study is read: a flag's mistake first
@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _max_points(args) -> int | None:
-    from ..errors import UserError
+    from ..core.errors import UserError
 
     value = getattr(args, "max_points", None)
     if value is not None and value < 1:
@@ -115,7 +115,7 @@ def _max_points(args) -> int | None:
 
 
 def _point_error(study, point, record) -> str:
-    from ..errors import FieldError
+    from ..core.errors import FieldError
 
     if record.get("error_path"):
         message = str(record.get("error") or "")
@@ -126,16 +126,16 @@ def _point_error(study, point, record) -> str:
 
 
 def _dotted(path) -> str:
-    from ..errors import dotted_path
+    from ..core.errors import dotted_path
 
     return dotted_path(tuple(path))
 
 
 def validate(args: argparse.Namespace) -> int:
-    from ..errors import UserError
-    from .checks import check_linear_solvers, check_robot_names
-    from .diagnostics import StudyError
-    from .loader import load_study
+    from ..core.errors import UserError
+    from ..study.checks import check_linear_solvers, check_robot_names
+    from ..study.diagnostics import StudyError
+    from ..study.loader import load_study
 
     try:
         study = load_study(args.study, max_points=_max_points(args))
@@ -187,9 +187,9 @@ def _build_points(study, robots) -> None:
     """
     import copy
 
-    from ..errors import FieldError
+    from ..core.errors import FieldError
     from ..problem.build import build_problem
-    from .diagnostics import StudyError
+    from ..study.diagnostics import StudyError
 
     problems, seen = [], set()
     for point in study.points:

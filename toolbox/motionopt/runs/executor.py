@@ -1,7 +1,7 @@
 """Parallel execution of points through one `concurrent.futures.Executor` interface.
 
 Every point is solved by `execute_point(task)`, which runs the runner in a fresh process of its own
-(`python -m motionopt.study.worker`), kills that process group at the point's time limit, and writes
+(`python -m motionopt.runs.worker`), kills that process group at the point's time limit, and writes
 the point's `summary.json` last. Where `execute_point` itself runs is the executor's business:
 
 * local (default): a `ThreadPoolExecutor` of N supervising threads, each watching one point process;
@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from ..errors import UserError
+from ..core.errors import UserError
 
 KILL_GRACE = 2.0  # s between SIGTERM and SIGKILL of a point process group
 SHUTDOWN = threading.Event()  # set by the driver on Ctrl-C: interrupted points stay unfinished
@@ -97,7 +97,7 @@ def check_workers(n: int | None, flag: str = "--workers") -> None:
     """UserError naming `flag` for a count of point processes below 1 or above the workers_per_core
     limit times the cores: each is a solver of its own (memory, a share of a core), so a
     mistyped --workers 1000 would swap the machine to a halt instead of running faster."""
-    from ..limits import LIMITS
+    from ..core.limits import LIMITS
 
     if n is None:
         return
@@ -215,7 +215,7 @@ def execute_point(task: dict) -> dict:
         timed_out, returncode = False, None
         env = child_env(task.get("env"), task.get("unset_env") or ())
         with open(folder / "point.log", "wb") as log:
-            proc = subprocess.Popen([sys.executable, "-m", "motionopt.study.worker", str(job_path)],
+            proc = subprocess.Popen([sys.executable, "-m", "motionopt.runs.worker", str(job_path)],
                                     stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                     cwd=folder, env=env, start_new_session=True)
             with _LIVE_LOCK:
@@ -235,7 +235,7 @@ def execute_point(task: dict) -> dict:
         result = _read_result(result_path)
         if SHUTDOWN.is_set() and (result is None or result.get("interrupted")):
             return {"hash": digest, "status": "interrupted"}  # stays unfinished, redone next run
-        from ..errors import StorageError
+        from ..core.errors import StorageError
         from .worker import STORAGE_EXIT
 
         if result is not None and result.get("storage"):  # the runner's writes hit a full disk
@@ -252,7 +252,7 @@ def execute_point(task: dict) -> dict:
                 leftover.unlink()
             except FileNotFoundError:
                 pass
-        from ..checksums import folder_checksums
+        from ..core.checksums import folder_checksums
 
         record["files"] = folder_checksums(folder)  # what this summary vouches for
         store.write_summary(digest, record)
@@ -262,7 +262,7 @@ def execute_point(task: dict) -> dict:
 def _write_config(path: Path, config: dict) -> None:
     import yaml
 
-    from ..atomic import write_text_atomic
+    from ..core.atomic import write_text_atomic
 
     write_text_atomic(path, yaml.safe_dump(config, sort_keys=False, default_flow_style=None, width=100))
 
@@ -287,7 +287,7 @@ def _signal_name(code: int) -> str:
 def compose_summary(task: dict, result: dict | None, *, timed_out: bool = False,
                     returncode: int | None = 0) -> dict:
     """The point's summary: store fields first, then the runner's own summary fields."""
-    from ..jsonsafe import json_safe
+    from ..core.jsonsafe import json_safe
     from .store import RUNNER_STATUSES
 
     runner_summary: dict = {}

@@ -5,9 +5,9 @@ from __future__ import annotations
 from difflib import get_close_matches
 from pathlib import Path
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .store import FAILED_STATUSES, STATUSES, StudyStore, _cell, table_rows
-from .sweep import point_label
+from ..study.sweep import point_label
 
 DEFAULT_COMPARE = ("dir", "hash", "status", "objective", "final_time", "iterations", "solve_seconds",
                    "max_constraint_violation_dense", "post_ok")

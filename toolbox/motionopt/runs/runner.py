@@ -22,12 +22,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from ..errors import UserError, storage_error
+from ..core.errors import UserError, storage_error
 from .executor import SHUTDOWN, check_workers, default_workers, execute_point, kill_all, open_pool
-from .loader import Point, Study
+from ..study.loader import Point, Study
 from .progress import Progress
 from .store import FAILED_STATUSES, STATUSES, StudyStore
-from .sweep import coordinates, nearest
+from ..study.sweep import coordinates, nearest
 
 DEFAULT_RUNNER = "motionopt.pipeline:run_point"
 # The user's environment, before an in-process Dask LocalCluster adds its worker settings to it.

@@ -15,7 +15,7 @@ runs/<study>/
 
 A point folder without `summary.json` is unfinished (its solve was interrupted) and is cleaned and
 redone. summary.json records the sha256 of every file the point wrote (`files`, see
-`motionopt.checksums`); a summary that is not valid JSON or has fields of the wrong type, or an
+`motionopt.core.checksums`); a summary that is not valid JSON or has fields of the wrong type, or an
 essential file that no longer matches its checksum, makes the point corrupt: reported by status,
 cleaned and redone by the next run. Status values: converged | infeasible | max_iterations |
 failed | timeout.
@@ -32,11 +32,11 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterable
 
-from ..atomic import atomic_path, write_text_atomic
-from ..errors import UserError
-from ..jsonsafe import json_safe
+from ..core.atomic import atomic_path, write_text_atomic
+from ..core.errors import UserError
+from ..core.jsonsafe import json_safe
 # the summary.json contract, re-exported: the runner, executor and report import it from here
-from ..summary import FAILED_STATUSES, RUNNER_STATUSES, STATUSES, summary_problem  # noqa: F401
+from ..motion.summary import FAILED_STATUSES, RUNNER_STATUSES, STATUSES, summary_problem  # noqa: F401
 
 HASH_RE = re.compile(r"^[0-9a-f]{12}$")
 
@@ -112,7 +112,7 @@ class StudyStore:
     def inspect(self, digest: str) -> PointState:
         """The point's state, its essential files checked against the checksums its summary
         recorded (summaries written before checksums existed are trusted as they are)."""
-        from ..checksums import verify_files
+        from ..core.checksums import verify_files
 
         summary, problem = self._load_summary(digest)
         if problem:

@@ -1,4 +1,4 @@
-"""The process that solves one point: `python -m motionopt.study.worker JOB_FILE`.
+"""The process that solves one point: `python -m motionopt.runs.worker JOB_FILE`.
 
 Started by `executor.execute_point` in its own session (so the whole process group can be killed at
 the time limit). It loads the job (plain data plus the pickled runner), calls
@@ -47,7 +47,7 @@ def load_runner(spec):
 
 def run_job(job: dict) -> dict:
     """Call the runner of a job; a result record (never raises for the runner's exceptions)."""
-    from ..errors import FieldError, storage_error
+    from ..core.errors import FieldError, storage_error
 
     started = time.time()
     try:
@@ -79,7 +79,7 @@ def main(argv: list[str]) -> int:
     threading.Thread(target=_watchdog, args=(job["parent_pid"],), daemon=True).start()
     result = run_job(job)
 
-    from ..atomic import write_text_atomic
+    from ..core.atomic import write_text_atomic
     from .store import dump_json
 
     try:
@@ -87,7 +87,7 @@ def main(argv: list[str]) -> int:
     except (TypeError, ValueError) as exc:
         text = dump_json({"ok": False, "error": f"runner summary is not JSON data: {exc}",
                           "seconds": result.get("seconds")})
-    from ..errors import UserError
+    from ..core.errors import UserError
 
     try:
         write_text_atomic(job["result_path"], text)

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .rigid import quat_wxyz
 
 if TYPE_CHECKING:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 
 # Default when neither robot.yaml nor the study gives gains: full motor torque u_max at an error
 # of DEFAULT_ERROR_AT_U_MAX rad (or m), and kd = kp * DEFAULT_KD_TIME (a 50 ms velocity horizon).
@@ -68,14 +68,14 @@ def controller_gains(robot, overrides: dict | None = None) -> tuple[JointPD, dic
     section = {k: v for k, v in robot.controller.items() if k != STABILIZER_KEY}
     for key, entry in section.items():
         if key not in known:
-            from ..errors import did_you_mean
+            from ..core.errors import did_you_mean
 
             raise robot.controller.error((key,), f"'{key}' is neither an actuator type nor a joint "
                                          f"of the robot{did_you_mean(key, sorted(known))}")
         _check_gains(entry, lambda sub, msg, key=key: robot.controller.error((key,) + sub, msg))
     for key, entry in (overrides or {}).items():
         if key not in known:
-            from ..errors import did_you_mean
+            from ..core.errors import did_you_mean
 
             raise UserError(f"'{key}' is neither an actuator type nor a joint of robot "
                             f"'{robot.name}'{did_you_mean(key, sorted(known))}", field=f"simulate.gains.{key}")

@@ -57,7 +57,7 @@ class Trace:
 
 
 def _whole(period: float, step: float, what: str) -> int:
-    from ..errors import UserError
+    from ..core.errors import UserError
 
     n = whole_steps(period, step)
     if n is None:

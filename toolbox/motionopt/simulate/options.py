@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .choices import COLLISION_MODES, FRICTION_MODELS, GROUND_PRESETS
 
 
@@ -99,7 +99,7 @@ def span_problems(plant_step: float, control_rate: float, span: float, longest: 
     1e9 plant steps in its first one), or more plant or control steps over `longest` s (default:
     span; a free-time study's longest motion) than the simulation_steps limit. Within these the
     loop runs at most ~2.5 x the limit's plant steps."""
-    from ..limits import LIMITS
+    from ..core.limits import LIMITS
 
     longest = span if longest is None else longest
     period, out = 1.0 / control_rate, []

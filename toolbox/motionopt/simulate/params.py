@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 
 PLANT_FORMAT = "motionopt.plant/1"
 _ACTUATOR_FIELDS = ("u_v", "u_d", "R", "K_em", "u_max", "qd_max")

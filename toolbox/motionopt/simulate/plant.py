@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .collision import FLOOR, sole_centre
 from .motors import Motors
 from .options import PlantOptions

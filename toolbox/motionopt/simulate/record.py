@@ -1,4 +1,4 @@
-"""The simulated motion as a `motionopt.reference.Reference` (`simulated.npz` in the point folder).
+"""The simulated motion as a `motionopt.motion.reference.Reference` (`simulated.npz` in the point folder).
 
 Same format as reference.npz so the dashboards and exports read it unchanged: the plant's joints,
 base pose / twist / acceleration, the motor torque it applied in `tau` and its joint friction in
@@ -14,7 +14,7 @@ import numpy as np
 def simulated_reference(trace, robot, *, every: int = 1, meta: dict | None = None):
     """A Reference of every `every`-th control instant of a trace (CoP and ZMP as in
     numeric.center_of_pressure / numeric.zero_moment_point, for all samples at once)."""
-    from ..reference import Reference
+    from ..motion.reference import Reference
     from .rigid import cross
 
     samples = trace.samples[::max(1, int(every))]

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 
 SIMULATE_FORMAT = "motionopt.simulate/1"
 SETTINGS_DEFAULTS = {
@@ -39,7 +39,7 @@ NOT_SIMULATED = {
 class Inputs:
     """What one RESULT gives the stage."""
 
-    reference: object          # motionopt.reference.Reference (the motion to track)
+    reference: object          # motionopt.motion.reference.Reference (the motion to track)
     plant: dict                # plant section
     fmus: list                 # exported FMUs, FMI 2 first
     config: dict | None        # the point's resolved study config (run folders)
@@ -67,7 +67,7 @@ def check_settings(settings: dict, names: dict | None = None, given=()) -> None:
                             field=names[key])
     for name in settings["robustness"]:
         if name not in VARIANTS:
-            from ..errors import did_you_mean
+            from ..core.errors import did_you_mean
 
             raise UserError(f"unknown robustness variant '{name}'{did_you_mean(name, VARIANTS)}",
                             field=names["robustness"])
@@ -123,7 +123,7 @@ def find_inputs(result: str | Path) -> Inputs:
     """Locate the reference, plant section, FMUs and config of a RESULT (see the module doc)."""
     import yaml
 
-    from ..reference import Reference
+    from ..motion.reference import Reference
 
     path = Path(result)
     config = None

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .choices import GROUND_PRESETS
 from .collision import add_collision_geometry
 from .options import PlantOptions

@@ -31,7 +31,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .controller import JointCommand
 from .sources import linear_row
 

@@ -4,7 +4,7 @@ A study file is validated into an immutable `StudyConfig` (schema.py); `load_stu
 value came from and the expanded sweep points; `run_study` solves the points in parallel (local
 processes or a Dask cluster) into a result store with one folder per point.
 
-This package module stays light (the CLI imports `motionopt.study.commands` at start-up): the public
+This package module stays light (the CLI imports `motionopt.runs.commands` at start-up): the public
 names below are imported on first use.
 """
 
@@ -19,9 +19,6 @@ _PUBLIC = {
     "Point": "loader",
     "load_study": "loader",
     "check_robot_names": "checks",
-    "run_study": "runner",
-    "RunReport": "runner",
-    "StudyStore": "store",
 }
 
 __all__ = sorted(_PUBLIC)

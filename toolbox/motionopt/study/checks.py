@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .diagnostics import StudyError, located_error, suggest
 from .loader import Study
 
@@ -84,7 +84,7 @@ class _NameCheck:
         for i, mass in enumerate(m.extra_masses):
             self.frame(("motion", "extra_masses", i, "frame"), mass.frame)
         if m.object is not None:
-            from ..errors import FieldError
+            from ..core.errors import FieldError
             from ..problem.build import check_object_hands
 
             try:  # names first (with the robot's frames to suggest), then what the hands can hold
@@ -163,7 +163,7 @@ def check_robot_names(study: Study, load: Callable | None = None) -> dict:
 def check_linear_solvers(study: Study, available: Callable | None = None) -> None:
     """A linear solver other than the built-in ones (an HSL solver, Pardiso) must load in this
     IPOPT: probed once per name, so `validate` says so instead of every point failing."""
-    from ..ipopt_options import BUILT_IN_SOLVERS
+    from ..optimize.ipopt_options import BUILT_IN_SOLVERS
 
     probed: dict = {}
     for point in study.points:
@@ -174,7 +174,7 @@ def check_linear_solvers(study: Study, available: Callable | None = None) -> Non
                 continue
             if name not in probed:
                 if available is None:
-                    from ..solve import linear_solver_available as available
+                    from ..optimize.solve import linear_solver_available as available
                 probed[name] = available(name)
             if not probed[name]:
                 raise located_error(point.sources, path, f"linear solver '{name}' is not available: "

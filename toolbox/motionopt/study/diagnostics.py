@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 from difflib import get_close_matches
 from typing import Any, Literal, Union
 
-from ..errors import FieldError, UserError, dotted_path
-from ..yamlio import Located
+from ..core.errors import FieldError, UserError, dotted_path
+from ..core.yamlio import Located
 
 
 # ---- where things came from -----------------------------------------------------------------

@@ -20,8 +20,8 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from ..errors import FieldError, UserError, dotted_path
-from ..yamlio import Located, load_yaml
+from ..core.errors import FieldError, UserError, dotted_path
+from ..core.yamlio import Located, load_yaml
 from .diagnostics import SourceMap, StudyError, located_error, locate_field_error, validation_problems
 from .schema import FrozenDict, StudyConfig, point_hash, with_default_constraints
 from .sweep import expand, point_label
@@ -260,7 +260,7 @@ def _validate(raw: dict, smap: SourceMap, note: str = "") -> StudyConfig:
 
 
 def _check_sizes(config: StudyConfig, smap: SourceMap, note: str, joints: dict) -> None:
-    """Time grids, coefficients and samples within `motionopt.limits` (study/sizes.py)."""
+    """Time grids, coefficients and samples within `motionopt.core.limits` (study/sizes.py)."""
     from .sizes import robot_joints, size_problems
 
     if config.robot not in joints:

@@ -1,4 +1,4 @@
-"""The sizes a study point asks for (time grids, coefficients, samples), against `motionopt.limits`.
+"""The sizes a study point asks for (time grids, coefficients, samples), against `motionopt.core.limits`.
 
 Checked when the study loads, before anything is built: `integration_points: 100000000` or
 `post.rate: 1e12` would otherwise allocate gigabytes to terabytes after the solve and end in an
@@ -10,7 +10,7 @@ mini_biped (the per-point derivative blocks of problem.nlp are n_local^2 doubles
 
 from __future__ import annotations
 
-from ..limits import LIMITS, human_bytes
+from ..core.limits import LIMITS, human_bytes
 
 DEFAULT_JOINTS = 30  # when the robot file cannot be read here (its own loader reports why)
 
@@ -19,7 +19,7 @@ def robot_joints(robot: str) -> int:
     """Actuated joints of a robot from its robot.yaml alone (its `joints` table), no Pinocchio."""
     try:
         from ..model.loader import resolve_robot_dir
-        from ..yamlio import load_yaml
+        from ..core.yamlio import load_yaml
 
         doc = load_yaml(resolve_robot_dir(robot) / "robot.yaml", what="robot file")
         joints = doc.data.get("joints") if isinstance(doc.data, dict) else None

@@ -14,8 +14,8 @@ from pydantic import AfterValidator, Field, model_validator
 # the choices of the enumerated fields come from the modules that use them (light ones: no casadi,
 # no MuJoCo), so a value added there is accepted here
 from ..export import FORMATS as EXPORT_FORMATS
-from ..ipopt_options import LINEAR_SOLVERS
-from ..problem.hessians import HESSIANS
+from ..optimize.ipopt_options import LINEAR_SOLVERS
+from ..optimize.hessians import HESSIANS
 from ..simulate.choices import COLLISION_MODES, FRICTION_MODELS, GROUND_PRESETS, SOURCES
 from .values import (Bool, Fraction, FrozenDict, Int, Map, Model, Name, NonNegative, Positive, Scalar,
                      field_error)
@@ -25,7 +25,7 @@ from .values import (Bool, Fraction, FrozenDict, Int, Map, Model, Name, NonNegat
 
 def _ipopt_options(options):
     """Only the allow-listed IPOPT options (numbers, keywords: nothing naming a file or library)."""
-    from ..ipopt_options import check_option
+    from ..optimize.ipopt_options import check_option
 
     for name, value in options.items():
         problem = check_option(name, value)

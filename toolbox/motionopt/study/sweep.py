@@ -168,7 +168,7 @@ def _named_index(items: list, name: str, listing: str) -> int:
 
 
 def _dotted(path) -> str:
-    from ..errors import dotted_path
+    from ..core.errors import dotted_path
 
     return dotted_path(tuple(path))
 
@@ -225,7 +225,7 @@ def expand(raw: dict, sources: SourceMap, root_type, *, max_points: int | None =
     grid_axes = [list(enumerate(sweep["grid"][k])) for k in grid_keys]
     n_zip = len(sweep["zip"][zip_keys[0]]) if zip_keys else 1
     total = math.prod(len(axis) for axis in grid_axes) * n_zip
-    from ..limits import LIMITS
+    from ..core.limits import LIMITS
 
     cap = LIMITS["sweep_points"].value() if max_points is None else max_points
     if total > cap:

@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .numeric import close_chains, friction_torque, support_base_state, support_wrench
-from .problem.build import MotionProblem
-from .solution import Solution
+from ..physics.numeric import close_chains, friction_torque, support_base_state, support_wrench
+from ..problem.build import MotionProblem
+from ..motion.solution import Solution
 
 
 class PointNumeric:
@@ -50,7 +50,7 @@ class PointNumeric:
             qf = robot.configuration(q)
             vf = np.zeros(robot.nv); vf[robot.v_index] = qd
             af = np.zeros(robot.nv); af[robot.v_index] = qdd
-            from .numeric import contact_fext
+            from ..physics.numeric import contact_fext
 
             tau = np.array(pin.rnea(model, data, qf, vf, af, contact_fext(robot, data, self.w))
                            if self.w else pin.rnea(model, data, qf, vf, af))[robot.v_index]
@@ -147,7 +147,7 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
         if b.family == "contact_closure":  # an equality of the formulation, not a limit: see drift
             continue
         if b.family == "self_collision":  # the truth: coal distances of every candidate pair
-            from .geometry.constraint import dense_check
+            from ..geometry.constraint import dense_check
 
             grid = sol.s_con if sol.s_con is not None else np.linspace(0.0, 1.0, n_con)
             held = np.union1d(grid, (extra_points or {}).get(b.name, []))

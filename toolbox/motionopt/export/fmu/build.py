@@ -21,9 +21,9 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from ...atomic import atomic_path
-from ...cache import cache_dir, content_hash, record_hash, verify_cached
-from ...errors import UserError
+from ...core.atomic import atomic_path
+from ...core.cache import cache_dir, content_hash, record_hash, verify_cached
+from ...core.errors import UserError
 from .description import HEADERS, FmuDescription, describe
 from .table import PLANT_FILE, TABLE_FILE
 

@@ -25,9 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import __version__
-from ...cache import content_hash
-from ...errors import UserError
-from ...reference import grid_sentence
+from ...core.cache import content_hash
+from ...core.errors import UserError
+from ...motion.reference import grid_sentence
 from ..columns import WRENCH, joint_unit, resolve_joint_units
 from ..tables import grid_of
 from .table import TABLE_FILE, encode_table
