@@ -19,7 +19,7 @@ from .core.errors import SolverFailure, StorageError, UserError, storage_error
 COMMAND_MODULES = (
     "motionopt.model.commands",
     "motionopt.runs.commands",
-    "motionopt.problem.commands",
+    "motionopt.optimize.commands",
     "motionopt.export.commands",
     "motionopt.dashboard.commands",
     "motionopt.simulate.commands",

@@ -152,7 +152,7 @@ def _dashboard(args) -> int:
     from . import rerun_dashboard as rd
 
     if not (args.save or args.serve or args.web or args.connect is not None):
-        from ..runs.report import reports_dir, shown_path
+        from ..core.paths import reports_dir, shown_path
 
         args.save = shown_path(reports_dir(default_name(cases)).with_suffix(".rrd"))
     if args.save:
@@ -174,7 +174,7 @@ def _report(args) -> int:
     from .report import write_report
 
     if not args.out:
-        from ..runs.report import reports_dir, shown_path
+        from ..core.paths import reports_dir, shown_path
 
         args.out = shown_path(reports_dir(default_name(cases)))
     import sys

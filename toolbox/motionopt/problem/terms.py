@@ -16,7 +16,7 @@ import numpy as np
 
 from ..core.errors import FieldError
 from ..model.robot import Sole
-from ..study.values import GRID_FACTOR
+from .grids import GRID_FACTOR
 
 INF = np.inf
 

@@ -6,6 +6,7 @@ from difflib import get_close_matches
 from pathlib import Path
 
 from ..core.errors import UserError
+from ..core.paths import reports_dir, shown_path
 from .store import FAILED_STATUSES, STATUSES, StudyStore, _cell, table_rows
 from ..study.sweep import point_label
 
@@ -136,22 +137,6 @@ def post_verdict(summary: dict) -> str:
     if ok:
         return "ok"
     return f"FAILED: {summary.get('post_failure') or 'see post.json'}"
-
-
-def shown_path(path: Path, cwd: Path | None = None) -> str:
-    """`path` relative to the working folder when it is inside it (what the user typed), else absolute."""
-    path, cwd = Path(path).resolve(), (cwd or Path.cwd()).resolve()
-    try:
-        return str(path.relative_to(cwd))
-    except ValueError:
-        return str(path)
-
-
-def reports_dir(study: str, cwd: Path | None = None) -> Path:
-    """Where `motionopt report` / `dashboard` write by default: reports/<study> in the working
-    folder, outside the result store (a report inside it would be taken for a point folder by
-    `runs/<study>/*/`)."""
-    return (cwd or Path.cwd()) / "reports" / study
 
 
 def final_lines(study_name: str, out: Path, selected: list, records: dict, *, ran: list,

@@ -368,7 +368,7 @@ def _comparison_dashboard(study: Study, out: Path, stream) -> None:
                       if all(_matches(o.get(k), v) for k, v in selectors)]
         path = write_study_dashboard(out, points + others, load_robot(study.config.robot))
         if path is not None:
-            from .report import shown_path
+            from ..core.paths import shown_path
 
             print(f"[{study.name}] comparison dashboard: {shown_path(path)}", file=stream)
     except (UserError, OSError, ValueError) as exc:

@@ -12,6 +12,8 @@ from typing import Annotated, Literal, Optional, Union
 from pydantic import AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag
 from pydantic_core import PydanticCustomError
 
+from ..problem.grids import GRID_FACTOR  # noqa: F401 (the topic modules take it from here)
+
 # ---- value types ----------------------------------------------------------------------------
 
 
@@ -50,9 +52,6 @@ Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Positive = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)]
 Fraction = Annotated[float, Field(strict=True, ge=0, le=1)]
-# kinematic rows (ground clearance, half planes) also hold on a fixed grid this many times finer
-# than the constraint points (1: the constraint points only): between-point dips need no round
-GRID_FACTOR = 3
 GridFactor = Annotated[int, Field(strict=True, ge=1, le=10)]
 Int = Annotated[int, Field(strict=True)]
 Bool = Annotated[bool, Field(strict=True)]

@@ -27,7 +27,7 @@ def _run(args) -> int:
     import yaml
 
     from ..core.errors import FieldError, UserError
-    from ..optimize.posture import solve_posture
+    from .posture import solve_posture
     from ..study.loader import load_study
 
     study = load_study(args.study)
