@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from motionopt.problem import background_build, compiled
+from motionopt.optimize import background_build, compiled
 
 
 @pytest.fixture

@@ -255,7 +255,7 @@ def test_compile_counts_files_and_says_once_per_machine(tmp_path, monkeypatch):
 
     import casadi as ca
 
-    from motionopt.problem import compiled
+    from motionopt.optimize import compiled
 
     monkeypatch.setenv("MOTIONOPT_CACHE_DIR", str(tmp_path / "cache"))
     real = compiled._build

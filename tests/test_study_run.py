@@ -440,7 +440,7 @@ def test_point_processes_run_one_blas_thread_whatever_the_worker_count(monkeypat
     """The BLAS / OpenMP thread count is 1 for every number of points (another count sums in
     another order: a two-point study sent a kick point on another path); only the per-point
     evaluations, whose results do not depend on it, share the cores."""
-    from motionopt.study import executor
+    from motionopt.runs import executor
 
     for var in (*executor.THREAD_VARS, "MOTIONOPT_THREADS"):
         monkeypatch.delenv(var, raising=False)
