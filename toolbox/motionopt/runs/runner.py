@@ -22,12 +22,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from ..errors import UserError, storage_error
+from ..core.errors import UserError, storage_error
 from .executor import SHUTDOWN, check_workers, default_workers, execute_point, kill_all, open_pool
-from .loader import Point, Study
+from ..study.loader import Point, Study
 from .progress import Progress
 from .store import FAILED_STATUSES, STATUSES, StudyStore
-from .sweep import coordinates, nearest
+from ..study.sweep import coordinates, nearest
 
 DEFAULT_RUNNER = "motionopt.pipeline:run_point"
 # The user's environment, before an in-process Dask LocalCluster adds its worker settings to it.
@@ -368,7 +368,7 @@ def _comparison_dashboard(study: Study, out: Path, stream) -> None:
                       if all(_matches(o.get(k), v) for k, v in selectors)]
         path = write_study_dashboard(out, points + others, load_robot(study.config.robot))
         if path is not None:
-            from .report import shown_path
+            from ..core.paths import shown_path
 
             print(f"[{study.name}] comparison dashboard: {shown_path(path)}", file=stream)
     except (UserError, OSError, ValueError) as exc:
