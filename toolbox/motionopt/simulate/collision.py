@@ -13,7 +13,7 @@ from ..core.errors import UserError
 from .rigid import quat_wxyz
 
 if TYPE_CHECKING:
-    from .spec import Attach
+    from .attach import Attach
 
 # contype / conaffinity bits: robot meshes (self and ground), the carried object (ground only)
 MESH_BIT, OBJECT_BIT = 2, 4

@@ -12,7 +12,7 @@ from .collision import OBJECT_BIT
 from .rigid import quat_wxyz
 
 if TYPE_CHECKING:
-    from .spec import Attach
+    from .attach import Attach
 
 
 @dataclass(frozen=True)
