@@ -151,7 +151,7 @@ def body_frames(robot, cm: CollisionModel) -> dict:
 def collision_block(spec: dict, ctx, path, linearization: Linearization | None = None,
                     forced=()):
     """The study's self_collision term as a Block (None: nothing to constrain, with why)."""
-    from ..problem.terms import Block
+    from ..motion.rows import Block
 
     robot = ctx.robot
     cm = collision_model(robot)
@@ -278,7 +278,7 @@ def _rebuilt(problem, linearization_for, forced=()):
             keep = tuple(block_pairs(blocks[old[0]])) if old else ()
             if not set(forced) - set(keep):
                 continue  # no new pair: the same block (or none, when no pair was near)
-            from ..problem.terms import _fine_points
+            from ..motion.rows import _fine_points
 
             new = plane_block(spec, ctx, tuple(forced) + keep,
                               points=_fine_points(spec, _ConfigContext(problem), 1))

@@ -95,7 +95,7 @@ def plane_block(spec: dict, ctx, forced=(), points=()):
     """The study's self_collision term with plane variables, as a Block (None: no pair);
     `points`: a fixed finer grid the rows also hold on."""
     from ..core.cache import content_hash
-    from ..problem.terms import Block
+    from ..motion.rows import Block
 
     robot = ctx.robot
     cm = collision_model(robot)

@@ -76,7 +76,7 @@ def swinging_contacts(problem) -> dict:
     """contact -> (t_first, t_last) placement times [s] for the robot contacts the motion does
     not stand on (placements from the study's body_position constraints and the ground at start
     and end, as the ground_clearance family defines them)."""
-    from ..problem.terms import placement_instants
+    from ..motion.rows import placement_instants
 
     robot, setup = problem.robot, problem.setup
     if not robot.floating_base:

@@ -12,7 +12,7 @@ from typing import Annotated, Literal, Optional, Union
 from pydantic import AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag
 from pydantic_core import PydanticCustomError
 
-from ..problem.grids import GRID_FACTOR  # noqa: F401 (the topic modules take it from here)
+from ..motion.rows import GRID_FACTOR  # noqa: F401 (the topic modules take it from here)
 
 # ---- value types ----------------------------------------------------------------------------
 
