@@ -145,7 +145,7 @@ def test_rest_cop_margin_on_one_foot_is_relaxed_only_for_a_given_posture(motion,
     else:
         from types import SimpleNamespace
 
-        from motionopt.problem.terms import _fixed_rest_margin
+        from motionopt.problem.terms.rest import _fixed_rest_margin
 
         ctx = SimpleNamespace(config=problem.config)  # a chosen posture needs nothing else
         spec = {"type": "rest_contacts", "name": "rest"}
