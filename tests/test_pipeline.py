@@ -295,7 +295,7 @@ def test_post_of_a_carried_object_runs_from_the_point_folder_alone(tmp_path):
     import yaml
 
     from motionopt.model import load_robot
-    from motionopt.problem.build import saved_robot
+    from motionopt.problem.robot import saved_robot
 
     study = tmp_path / "held.yaml"
     study.write_text(f"name: held\nextends: {ROOT / 'studies' / 'mini_kick.yaml'}\n"

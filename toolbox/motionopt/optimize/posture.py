@@ -102,7 +102,7 @@ def solve_posture(config: dict, name: str, progress=None):
     if robot.floating_base:  # keep the world of the static solve: where its support foot is
         import pinocchio as pin
 
-        from ..problem.build import base_from_support
+        from ..problem.postures import base_from_support
 
         setup = problem.setup
         q_full = base_from_support(robot, robot.configuration(q), robot.contacts[setup.support].frame_id,

@@ -76,7 +76,7 @@ def repost(folder, progress=None) -> dict:
             raise UserError("a run is writing this point now; try again when it is done", source=str(folder))
         config = yaml.safe_load((folder / "config.yaml").read_text(encoding="utf-8")) or {}
         post_cfg = config.get("post") or {}
-        from ..problem.build import saved_robot
+        from ..problem.robot import saved_robot
         from ..motion.reference import Reference
 
         verify_beside(folder / "reference.npz")

@@ -85,7 +85,7 @@ class _NameCheck:
             self.frame(("motion", "extra_masses", i, "frame"), mass.frame)
         if m.object is not None:
             from ..core.errors import FieldError
-            from ..problem.build import check_object_hands
+            from ..problem.carried import check_object_hands
 
             try:  # names first (with the robot's frames to suggest), then what the hands can hold
                 check_object_hands(robot, list(m.object.hands))
