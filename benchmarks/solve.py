@@ -31,7 +31,7 @@ Variants (names for --variants):
   gn           Gauss-Newton Hessian (no dynamics curvature)
   lbfgs        IPOPT's limited-memory Hessian, exact first derivatives
   sx           exact Hessian, interpreted SX (casadi's virtual machine, no compiler)
-  pipeline     the study as `motionopt run` optimizes it (pipeline.optimize: continuation, then
+  pipeline     the study as `motionopt run` optimizes it (optimize.strategy.optimize: continuation, then
                refinement rounds until the dense check passes); *stages* lists every solve's
                iterations; function and IPOPT columns are the last solve's
   pipeline-mu6 the same with refinement rounds started at mu 1e-6 (solve.NEW_ROWS_MU_INIT 1e-4)
@@ -168,7 +168,7 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     build = time.perf_counter() - t0
     first, extra = None, None
     if spec.get("warm"):
-        from motionopt.pipeline import refinement_points
+        from motionopt.optimize.strategy import refinement_points
         from motionopt.verify.verify import verify
 
         first = solve(problem, s_con, options=options, cache=cache, time_limit=time_limit)
@@ -183,12 +183,12 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
     stages = []
     if spec.get("pipeline"):
         import motionopt.optimize.solve as solve_module
-        from motionopt.pipeline import optimize
+        from motionopt.optimize.strategy import optimize
 
         if "new_rows_mu" in spec:
             solve_module.NEW_ROWS_MU_INIT = spec["new_rows_mu"]
-        out2, ver, rounds, _ = optimize(problem, solver={**options, "time_limit": time_limit},
-                                        cache=cache)
+        result = optimize(problem, solver={**options, "time_limit": time_limit}, cache=cache)
+        out2, ver, rounds = result.outcome, result.verification, result.rounds
         per_solve = out2.timing["solve_iterations"]
         rec = _record(study, variant, problem, out, out2, [out2], build, threads, first,
                       time.perf_counter() - t0,
@@ -196,8 +196,8 @@ def run_variant(study: str, variant: str, threads: int, linear_solver: str, max_
         rec.update({"stages": per_solve, "rounds": rounds, "dense": ver.max_violation})
         return rec
     if first is None and not spec.get("direct"):
-        # the study's friction continuation, as `motionopt run` solves it (pipeline.continuation)
-        from motionopt.pipeline import continuation
+        # the study's friction continuation, as `motionopt run` solves it (optimize.continuation)
+        from motionopt.optimize.continuation import continuation
 
         # the study's c_r below is solved on the problem as built, as this variant always did
         stages, _ = continuation(problem, s_con, solver=options, cache=cache, time_limit=time_limit)

@@ -16,7 +16,7 @@ from fmpy import read_model_description
 from motionopt.export import export_reference
 from motionopt.export.resample import resample
 from motionopt.export.tables import read_csv, sample_rate
-from motionopt.pipeline import sample_reference
+from motionopt.physics.sampling import sample_reference
 from motionopt.problem.build import build_problem
 from motionopt.motion.reference import controller_times
 

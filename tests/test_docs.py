@@ -398,9 +398,12 @@ def documented_summary_fields() -> set[str]:
 
 def _summary_keys_of_pipeline() -> set[str]:
     """Keys of the summary `pipeline.run_point` returns: its `summary = {...}` literal, every
-    `summary["key"] = ...`, and the energy terms (`verify.energy_terms`' returned dict)."""
+    `summary["key"] = ...` (in pipeline.py and the stages it calls: post, export, simulate), and
+    the energy terms (`verify.energy_terms`' returned dict)."""
     keys = set()
-    for node in ast.walk(ast.parse((PKG / "pipeline.py").read_text(encoding="utf-8"))):
+    trees = [ast.parse(path.read_text(encoding="utf-8"))
+             for path in (PKG / "pipeline.py", *(PKG / stage / "stage.py" for stage in ("post", "export", "simulate")))]
+    for node in (n for tree in trees for n in ast.walk(tree)):
         if not isinstance(node, ast.Assign):
             continue
         for t in node.targets:

@@ -175,7 +175,7 @@ def test_post_stage_runs_again_alone(mini_kick_run, tmp_path, monkeypatch):
     trusted (its checksums re-recorded); a folder that is not a finished point is a one-line error."""
     import shutil
 
-    from motionopt import pipeline
+    from motionopt.post import stage
     from motionopt.post.commands import repost
     from motionopt.runs.store import StudyStore
 
@@ -196,8 +196,8 @@ def test_post_stage_runs_again_alone(mini_kick_run, tmp_path, monkeypatch):
         real(robot, config, post_cfg, ref, out_dir, summary)
         summary.update(post_ok=False, post_failure="toppra: planted")
 
-    real = pipeline._post
-    monkeypatch.setattr(pipeline, "_post", failing)
+    real = stage.post_stage
+    monkeypatch.setattr(stage, "post_stage", failing)
     fields = repost(point)
     assert fields == {"post_ok": False, "post_failure": "toppra: planted", "post_error": None}
     state = StudyStore(store_dir).inspect(point.name)

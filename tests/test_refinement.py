@@ -6,7 +6,7 @@ import re
 import numpy as np
 import pytest
 
-from motionopt.pipeline import optimize
+from motionopt.optimize.strategy import optimize
 from motionopt.optimize.posture import solve_posture
 from motionopt.problem.build import build_problem
 from motionopt.verify.verify import verify
@@ -35,7 +35,8 @@ def test_refinement_adds_points_until_the_dense_check_passes():
     voltage["scale"] = 0.35
     problem = build_problem(config)
     log = io.StringIO()
-    out, ver, rounds, s_con = optimize(problem, solver=dict(config["solver"]), progress=log)
+    result = optimize(problem, solver=dict(config["solver"]), progress=log)
+    out, ver, rounds, s_con = result.outcome, result.verification, result.rounds, result.s_con
     checks = re.findall(r"^dense check: worst violation (\S+) \((.*)\)$", log.getvalue(), re.M)
     # the coarse grid really misses violations, of the voltage limit only
     first = {name: float(v) for name, v in (item.rsplit(" ", 1) for item in checks[0][1].split(", "))}
@@ -64,9 +65,10 @@ def test_continuation_on_c_r_ends_on_the_stiff_problem():
     # the kick as the paper states it: with the geometry families the soft stage ends in another
     # local optimum (8.0 J against 7.64 J direct, measured), which this comparison is not about
     _without_geometry(config)
-    direct, _, _, _ = optimize(build_problem(config), solver=dict(config["solver"]))
+    direct = optimize(build_problem(config), solver=dict(config["solver"])).outcome
     config["friction"]["continuation"] = [10.0]
-    staged, ver, _, _ = optimize(build_problem(config), solver=dict(config["solver"]))
+    result = optimize(build_problem(config), solver=dict(config["solver"]))
+    staged, ver = result.outcome, result.verification
     assert direct.converged and staged.converged
     assert staged.criterion == pytest.approx(ver.energy["energy_signed"], rel=5e-3)
     assert staged.criterion <= direct.criterion * 1.01
@@ -90,7 +92,7 @@ def test_continuation_stages_start_from_the_previous_stage(monkeypatch):
     monkeypatch.setattr(solve_module, "solve", spy)
     config = study_config("mini_kick", **{"discretization.refinement": {"enabled": False}})
     config["friction"]["continuation"] = [3.0, 10.0]
-    out, _, _, _ = optimize(build_problem(config), solver=dict(config["solver"]))
+    out = optimize(build_problem(config), solver=dict(config["solver"])).outcome
     assert [c[0] for c in calls][:3] == [3.0, 10.0, None] and len(calls) in (3, 4)
     assert calls[0][1] is None
     assert calls[1][1] is calls[0][2] and calls[2][1] is calls[1][2]

@@ -173,8 +173,8 @@ def test_changed_exports_are_reported_but_the_point_is_kept(store, capsys):
 
 @pytest.mark.parametrize("damage", [truncate, bitflip])
 def test_a_corrupt_warm_start_source_means_a_cold_start(store, damage):
-    """pipeline.warm_start_x: a damaged or unfitting solution.npz is a cold start with a reason."""
-    from motionopt.pipeline import warm_start_x
+    """optimize.warm.warm_start_x: a damaged or unfitting solution.npz is a cold start with a reason."""
+    from motionopt.optimize.warm import warm_start_x
     from motionopt.problem.build import build_problem
 
     from optim_cases import study_config

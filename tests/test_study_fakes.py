@@ -87,7 +87,7 @@ def files_runner(config, out_dir, warm_start):
 
 
 def _loads(folder):
-    """What a warm start from `folder` would get: 'ok', or the error (pipeline.warm_start_x's rule)."""
+    """What a warm start from `folder` would get: 'ok', or the error (optimize.warm.warm_start_x's rule)."""
     if not folder:
         return None
     from motionopt.core.errors import UserError

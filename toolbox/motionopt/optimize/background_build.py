@@ -65,6 +65,21 @@ def start(codegen: Path) -> int | None:
     return proc.pid
 
 
+def start_after_run(outcome, progress) -> None:
+    """When a run used quick (-O0) libraries (`outcome.timing["optimized_queued"]`), start their
+    optimized build in the background now that the run is done (during the run it would share
+    the cores)."""
+    if not outcome.timing.get("optimized_queued"):
+        return
+    from ..core.cache import cache_dir
+    from ..core.phases import announce
+
+    pid = start(cache_dir("codegen"))
+    if pid is not None:
+        announce(progress, "compile", f"optimized build of the compiled code started in the background "
+                 f"(pid {pid}, nice 19, a few CPU minutes once per machine): later runs solve faster")
+
+
 def run(codegen: Path) -> int:
     """Compile every queued job (the process `start` launches); returns how many were built."""
     import fcntl

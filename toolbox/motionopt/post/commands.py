@@ -86,12 +86,12 @@ def repost(folder, progress=None) -> dict:
         # problem built, no IPOPT after the optimizer
         robot = saved_robot(config, ref.meta.get("object"))
         from ..core.phases import Phases
-        from ..pipeline import _post
+        from .stage import post_stage
 
         fields: dict = {}
         with Phases(progress)("post", f"{folder}: checks against the robot's limits (between the "
                               "points, toppra, retiming, ruckig transitions from and to rest)"):
-            _post(robot, config, post_cfg, ref, folder, fields)
+            post_stage(robot, config, post_cfg, ref, folder, fields)
         fields = {k: fields.get(k) for k in POST_FIELDS}
         result = json.loads((folder / "result.json").read_text(encoding="utf-8"))
         result.update(fields)

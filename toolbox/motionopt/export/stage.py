@@ -1,0 +1,24 @@
+"""The export stage of a point run: reference.npz -> the study's formats in the point's export/
+folder, and the summary's `exports` (or `exports_error`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..core.errors import StorageError, UserError
+
+
+def export_stage(config, formats, ref, out_dir: Path, summary: dict, progress) -> None:
+    """The study's exports into out_dir/export (a UserError becomes `exports_error`)."""
+    from ..core.phases import announce
+
+    try:
+        from . import export_reference
+
+        paths = export_reference(ref, out_dir / "export", formats, name=config.get("name") or "motion")
+        summary["exports"] = [str(p.relative_to(out_dir)) for p in paths]
+    except StorageError:
+        raise  # a full disk: the point stays unfinished
+    except UserError as exc:
+        summary["exports_error"] = str(exc)
+        announce(progress, "export", f"failed: {exc}")
