@@ -219,34 +219,62 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
             "print_level": 0, "compile": False, "options": {}, "threads": None}
     opts.update(options or {})
     t0 = time.perf_counter()
-    hessian = opts["hessian"]
     threads = int(opts["threads"] or default_threads())
-    tr = Transcription(problem, s_con, hessian=hessian, compile=bool(opts["compile"]), cache=cache,
+    tr = Transcription(problem, s_con, hessian=opts["hessian"], compile=bool(opts["compile"]), cache=cache,
                        threads=threads, extra_points=extra_points, progress=progress)
     keys = tr.row_keys()  # one per row of g: carries multipliers between transcriptions
+    ipopt = ipopt_settings(opts, time_limit, warm, keys)
+    solver, callback = _nlpsol(tr, ipopt, progress, label)  # noqa: F841 (callback: kept alive)
+    build = time.perf_counter() - t0
+    args = start_point(problem, tr, keys, x0=x0, c_r=c_r, warm=warm)
+    if progress is not None:
+        start = ("warm from the previous solve" if warm is not None
+                 else "from the default guess" if x0 is None else "from the given start")
+        announce(progress, "solve" + (f" {label.strip()}" if label.strip() else ""),
+                 f"IPOPT on {tr.n_x} variables and {tr.g.numel()} constraints, {start}")
+    t1 = time.perf_counter()
+    res = solver(**args)
+    elapsed = time.perf_counter() - t1
+    return _outcome(problem, tr, solver.stats(), res, ipopt, keys, solve_seconds=elapsed,
+                    build_seconds=build, threads=threads)
+
+
+def ipopt_settings(opts: dict, time_limit: float | None, warm: SolveOutcome | None, keys: list) -> dict:
+    """IPOPT's options for one solve: the solver section `opts` (its `options` last, in IPOPT's
+    spelling: `ipopt_options.to_ipopt`), the time limit, the warm start's (`WARM_START_OPTIONS`,
+    a larger barrier parameter when the problem has rows `warm` had not)."""
+    from .ipopt_options import to_ipopt
+
     ipopt = {"tol": float(opts["tol"]), "max_iter": int(opts["max_iter"]),
              "linear_solver": opts["linear_solver"], "print_level": int(opts["print_level"]),
              "sb": "yes", **IPOPT_DEFAULTS}
     if time_limit:
         ipopt["max_wall_time"] = float(time_limit)
-    if hessian == "limited-memory":
+    if opts["hessian"] == "limited-memory":
         ipopt["hessian_approximation"] = "limited-memory"
     if warm is not None:
         ipopt.update(WARM_START_OPTIONS)
         if set(keys) - set(warm.g_keys or []):
             ipopt["mu_init"] = NEW_ROWS_MU_INIT
-    from .ipopt_options import to_ipopt
-
     ipopt.update({k: to_ipopt(k, v) for k, v in (opts.get("options") or {}).items()})
+    return ipopt
+
+
+def _nlpsol(tr: Transcription, ipopt: dict, progress, label: str):
+    """(the IPOPT solver of the transcription, its iteration callback): the callback prints
+    progress lines when there is a `progress` stream (else None); the caller holds it while IPOPT
+    runs (casadi keeps no reference: a callback collected early fails every iteration). Options
+    IPOPT refuses at its start are a UserError."""
     # calc_lam_p: the multipliers of the parameters (c_r, friction) are never used (each would
     # cost a reverse sweep through the NLP graph at the end of the solve)
     nlp_opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "calc_lam_p": False}
     nlp_opts.update(tr.solver_functions(hessian=ipopt.get("hessian_approximation") != "limited-memory"))
+    callback = None
     if progress is not None:
-        cb = _Progress(tr.n_x, tr.g.numel(), tr.lbg, tr.ubg, progress, label=label)
-        nlp_opts["iteration_callback"] = cb
+        callback = _Progress(tr.n_x, tr.g.numel(), tr.lbg, tr.ubg, progress, label=label)
+        nlp_opts["iteration_callback"] = callback
     try:
-        solver = ca.nlpsol("motion", "ipopt", tr.nlp(), nlp_opts)
+        return ca.nlpsol("motion", "ipopt", tr.nlp(), nlp_opts), callback
     except RuntimeError as exc:  # IPOPT checks option values against each other when it starts
         if "Invalid options were detected by Ipopt" not in str(exc):
             raise
@@ -254,8 +282,13 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
 
         raise UserError("IPOPT refused the solver options (a value inconsistent with another "
                         "option; solver.print_level: 5 prints which, in point.log)") from None
-    build = time.perf_counter() - t0
-    x0_given = x0
+
+
+def start_point(problem: MotionProblem, tr: Transcription, keys: list, *, x0=None, c_r=None,
+                warm: SolveOutcome | None = None) -> dict:
+    """The solver's arguments: the start x (`x0`, else warm's x, else `default_guess`; completed
+    with the transcription's own variables and clipped to the bounds), the parameters (c_r,
+    friction on / off), the bounds, and warm's multipliers."""
     own_keys = warm.aux_keys if warm is not None else None  # x0's own variables, when warm's
     if x0 is None:
         x0 = default_guess(problem) if warm is None else warm.x
@@ -267,15 +300,13 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     args = {"x0": x0, "p": p, "lbx": tr.lbx, "ubx": tr.ubx, "lbg": tr.lbg, "ubg": tr.ubg}
     if warm is not None:
         args["lam_x0"], args["lam_g0"] = _warm_multipliers(tr, warm, keys)
-    if progress is not None:
-        start = ("warm from the previous solve" if warm is not None
-                 else "from the default guess" if x0_given is None else "from the given start")
-        announce(progress, "solve" + (f" {label.strip()}" if label.strip() else ""),
-                 f"IPOPT on {tr.n_x} variables and {tr.g.numel()} constraints, {start}")
-    t1 = time.perf_counter()
-    res = solver(**args)
-    elapsed = time.perf_counter() - t1
-    stats = solver.stats()
+    return args
+
+
+def _outcome(problem: MotionProblem, tr: Transcription, stats: dict, res: dict, ipopt: dict, keys: list,
+             *, solve_seconds: float, build_seconds: float, threads: int) -> SolveOutcome:
+    """The outcome of one IPOPT run: status, iterations, criterion, x and multipliers, the
+    solution, IPOPT's and the transcription's timings."""
     solver_status = stats.get("return_status", "unknown")
     x = np.array(res["x"]).ravel()
     g = np.array(res["g"]).ravel()
@@ -289,7 +320,7 @@ def solve(problem: MotionProblem, s_con: np.ndarray, *, x0: np.ndarray | None = 
     timing["regularized_iterations"] = int(sum(1 for r in reg if r > 0))
     return SolveOutcome(
         status=_STATUS.get(solver_status, "failed"), solver_status=solver_status,
-        iterations=_iterations(stats, ipopt), solve_seconds=elapsed, build_seconds=build,
+        iterations=_iterations(stats, ipopt), solve_seconds=solve_seconds, build_seconds=build_seconds,
         criterion=float(res["f"]), x=x, lam_g=np.array(res["lam_g"]).ravel(),
         solution=solution_from_x(problem, x, tr.s_con), timing=timing, max_violation_points=viol,
         lam_x=np.array(res["lam_x"]).ravel(), g_keys=keys,
