@@ -1,0 +1,65 @@
+"""Each stage after the optimizer reruns from disk alone (issue 20 item 4): `motionopt post`,
+`export`, `simulate` and `dashboard` on a finished point, run in this process with the problem
+builder, the posture solver and IPOPT (casadi.nlpsol) made to raise, write their outputs."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def solved_point(tmp_path_factory):
+    """A finished point of the mini kick (`motionopt run`, its point solved in a point process)."""
+    from motionopt.cli import main
+    from motionopt.runs.executor import THREAD_VARS
+
+    out = tmp_path_factory.mktemp("runs") / "mini_kick"
+    with pytest.MonkeyPatch.context() as mp:
+        for var in THREAD_VARS:  # main() sets the one-thread BLAS in os.environ: undone afterwards
+            mp.setenv(var, "1")
+        assert main(["run", str(ROOT / "studies" / "mini_kick.yaml"), "--out", str(out)]) == 0
+    (point,) = [p for p in out.iterdir() if (p / "summary.json").is_file()]
+    return point
+
+
+def test_post_export_simulate_dashboard_never_build_the_problem_or_call_ipopt(solved_point, tmp_path,
+                                                                               monkeypatch):
+    import casadi
+
+    import motionopt.optimize.posture
+    import motionopt.optimize.solve
+    import motionopt.problem.build
+    from motionopt.cli import main
+    from motionopt.runs.executor import THREAD_VARS
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("a stage after the optimizer built the problem or called IPOPT")
+
+    for module, name in ((motionopt.problem.build, "build_problem"), (casadi, "nlpsol"),
+                         (motionopt.optimize.posture, "resolve_postures"),
+                         (motionopt.optimize.posture, "solve_posture"), (motionopt.optimize.solve, "solve")):
+        monkeypatch.setattr(module, name, forbidden)
+    for var in THREAD_VARS:
+        monkeypatch.setenv(var, "1")
+    point = solved_point
+    post_before = (point / "post.json").stat().st_ino
+    result_before = json.loads((point / "result.json").read_text())
+
+    assert main(["post", str(point)]) in (0, 1)  # 1: a check fails (the verdict, not an error)
+    assert (point / "post.json").stat().st_ino != post_before  # written again (atomically)
+    assert json.loads((point / "result.json").read_text())["post_ok"] == result_before["post_ok"]
+
+    assert main(["export", str(point), "--format", "csv", "--out", str(tmp_path / "export")]) == 0
+    assert (tmp_path / "export" / "reference.csv").is_file()
+    assert (tmp_path / "export" / "reference.csv.json").is_file()
+
+    code = main(["simulate", str(point), "--no-robustness", "--hold", "0.5", "--out", str(tmp_path / "sim")])
+    report = json.loads((tmp_path / "sim" / "simulate.json").read_text())
+    assert code == (0 if report["passed"] else 1)
+    assert (tmp_path / "sim" / "simulated.npz").is_file()
+
+    assert main(["dashboard", str(point), "--save", str(tmp_path / "kick.rrd"), "--no-robot-3d"]) == 0
+    assert (tmp_path / "kick.rrd").stat().st_size > 0
