@@ -259,7 +259,7 @@ def test_a_penetrating_pair_keeps_the_plane_of_an_earlier_linearization(talos, c
     where it was farther apart (the penetration's own normal may point the wrong way), turned with
     body a to its placement now, the rest of the witness (placements, for the support vertices)
     its own. Pairs that do not penetrate that deep take the new witness."""
-    from motionopt.geometry import constraint
+    from motionopt.geometry import trajectory
     from motionopt.geometry.distance import Witness
 
     a, b = cm.pairs[0], cm.pairs[1]
@@ -271,7 +271,7 @@ def test_a_penetrating_pair_keeps_the_plane_of_an_earlier_linearization(talos, c
         return {p: Witness(table[q][p], np.array([1.0, 0.0, 0.0]) * np.sign(table[q][p]),
                            np.zeros(3), np.zeros(3), (turn[q], np.eye(3))) for p in pairs}
 
-    monkeypatch.setattr(constraint, "body_witnesses", fake)
+    monkeypatch.setattr(trajectory, "body_witnesses", fake)
     first = Linearization(talos, lambda s: "apart")
     constrained = Linearization(talos, lambda s: "through", previous=first, newcomers=frozenset({b}))
     assert np.allclose(constrained.witnesses(cm, 0.5, [a])[a].normal, [-1.0, 0.0, 0.0])  # was active

@@ -29,60 +29,12 @@ import casadi as ca
 import numpy as np
 
 from .collision_model import CollisionModel, collision_model
-from .distance import Witness, body_distances, body_witnesses
+from .hull_support import _root_placement, body_frames, soft_support  # noqa: F401 (re-exported)
+from .trajectory import (DEEP, Linearization, default_linearization, solution_linearization,  # noqa: F401
+                         support_configuration)
 
-DEEP = 0.02             # m: a penetration deeper than this keeps an earlier side (Linearization)
 THROUGH = 0.10          # m: a penetration deeper than this means one body went through the other
 PARAMS_PER_PAIR = 4     # n (a's frame) and h_a, per pair and point
-
-
-@dataclass
-class Linearization:
-    """Full configurations of the trajectory the constraint is linearized about, by s in [0, 1]
-    (`configuration(s)`), with the per-point constants computed once per s."""
-
-    robot: object
-    configuration: object          # s -> full Pinocchio configuration
-    samples: int = 41              # points along s where the active set is screened
-    previous: "Linearization | None" = None  # the trajectory linearized about before this one
-    newcomers: frozenset = frozenset()  # pairs not constrained when `previous` was solved
-    _witness: dict = field(default_factory=dict)
-
-    def witnesses(self, cm: CollisionModel, s: float, pairs) -> dict:
-        """Pair -> Witness at s. A pair that was not constrained in the solve this trajectory
-        comes from (`newcomers`) and penetrates here by more than DEEP keeps the side of the
-        latest earlier linearization where it was farther apart: a solve that ran an arm through
-        a thigh before the pair was active would otherwise get the penetration's normal, which
-        may push the arm on through (measured on the box lift: the wrists 17 cm inside the thighs
-        after the first stage, then the next stage diverged). Pairs that were constrained take
-        their new witness (falling back for them too let the kick's arm into the pelvis)."""
-        key = (round(float(s), 9), tuple(pairs))
-        if key not in self._witness:
-            found = body_witnesses(cm, self.robot, self.configuration(s), pairs)
-            if self.previous is not None:
-                deep = [p for p, w in found.items() if w.distance < -DEEP and p in self.newcomers]
-                if deep:
-                    before = self.previous.witnesses(cm, s, deep)
-                    found.update({p: _side_of(before[p], found[p]) for p in deep
-                                  if before[p].distance > found[p].distance})
-            self._witness[key] = found
-        return self._witness[key]
-
-    def min_distances(self, cm: CollisionModel) -> dict:
-        """Body pair -> minimum hull distance over `samples` points along s (screened)."""
-        out = {p: np.inf for p in cm.pairs}
-        for s in np.linspace(0.0, 1.0, self.samples):
-            for p, d in body_distances(cm, self.robot, self.configuration(s)).items():
-                out[p] = min(out[p], d)
-        return out
-
-
-def _side_of(before: Witness, now: Witness) -> Witness:
-    """`now` with the separating direction of `before` (fixed in body a's frame, turned with a to
-    its placement now), so the row pushes b back to the side it came from."""
-    Ra_then, Ra_now = before.rotations[0], now.rotations[0]
-    normal = Ra_now @ (Ra_then.T @ before.normal)
-    return Witness(now.distance, normal, now.on_a, now.on_b, now.rotations)
 
 
 def pair_params(cm: CollisionModel, witness, pair) -> np.ndarray:
@@ -94,38 +46,6 @@ def pair_params(cm: CollisionModel, witness, pair) -> np.ndarray:
     n_a = Ra.T @ witness.normal
     h_a = float(np.max(A.vertices @ n_a))
     return np.concatenate([n_a, [h_a]])
-
-
-def _root_placement(pt, fid):
-    """(R, p) of frame `fid` in the root body's frame (the world for a fixed base)."""
-    from ..dynamics import rnea as dyn
-
-    if pt.floating:
-        return dyn.frame_in_base(pt.tree, fid, pt.q)
-    return pt.frame_placement(fid)
-
-
-_SOFT_SUPPORT: dict = {}
-
-
-def soft_support(cm: CollisionModel, b: int, beta: float, hull: bool = False) -> ca.Function:
-    """c -> soft minimum of c . v over body b's support subset (its frame), as a Function of its
-    own that the rows call (never inlined): their derivatives go through its 3 inputs, so a
-    row's Hessian costs the kinematics plus one 3x3 block, not 64 vertices times the joints
-    (benchmarks/collision_rows.py: 4 kick pairs' rows, Jacobian and Hessian in 30k
-    instructions, against 99k inlined)."""
-    vertices = cm.bodies[b].vertices if hull else cm.bodies[b].support_set
-    key = (cm.robot, b, float(beta), vertices.tobytes())
-    if key not in _SOFT_SUPPORT:
-        from ..core.cache import content_hash
-
-        c = ca.SX.sym("c", 3)
-        x = ca.mtimes(ca.DM(vertices), c)
-        m = ca.mmin(x)
-        value = m - ca.log(ca.sum1(ca.exp(-beta * (x - m)))) / beta
-        name = f"mo_support_{b}_{content_hash(*map(str, key[:3]), key[3], length=8)}"
-        _SOFT_SUPPORT[key] = ca.Function(name, [c], [value], {"never_inline": True})
-    return _SOFT_SUPPORT[key]
 
 
 def pair_gaps(pt, cm: CollisionModel, pairs, frames, pp, beta: float):
@@ -141,11 +61,6 @@ def pair_gaps(pt, cm: CollisionModel, pairs, frames, pp, beta: float):
         nb = ca.mtimes(R.T, n)        # n in b's frame: n . (R v + p) = (R^T n) . v + n . p
         rows.append(soft_support(cm, b, beta)(nb) + ca.dot(n, p) - cm.bodies[b].support_error - h)
     return ca.vertcat(*rows) if rows else ca.SX(0, 1)
-
-
-def body_frames(robot, cm: CollisionModel) -> dict:
-    """Body index -> the Pinocchio frame of its joint (where its hull's vertices are given)."""
-    return {k: int(robot.model.getFrameId(b.joint)) for k, b in enumerate(cm.bodies)}
 
 
 def collision_block(spec: dict, ctx, path, linearization: Linearization | None = None,
@@ -198,44 +113,6 @@ class PairConstants:
             return np.zeros(0)
         w = self.linearization.witnesses(self.cm, s, self.active)
         return np.concatenate([pair_params(self.cm, w[p], p) for p in self.active])
-
-
-def default_linearization(ctx) -> Linearization:
-    """The straight line between the initial and final postures (what solve.default_guess
-    interpolates), base from the support contact."""
-    q0, qf = ctx.initial_q, ctx.final_q
-    robot = ctx.robot
-
-    def configuration(s):
-        return support_configuration(robot, ctx.setup, (1 - s) * q0[robot.q_index] + s * qf[robot.q_index])
-
-    return Linearization(robot, configuration)
-
-
-def support_configuration(robot, setup, qj) -> np.ndarray:
-    """Full configuration of joint values qj with the base holding the support contact still
-    (closing legs solved), or the fixed-base configuration."""
-    from ..physics.numeric import close_chains, support_base_state
-
-    qj = np.asarray(qj, float)
-    if not robot.floating_base or setup.support is None:
-        return robot.configuration(qj)
-    zero = np.zeros_like(qj)
-    qj, _, _ = close_chains(robot, setup, qj, zero, zero)
-    fid = robot.contacts[setup.support].frame_id
-    q, _, _ = support_base_state(robot, fid, setup.support_placement, qj, zero, zero)
-    return q
-
-
-def solution_linearization(problem, sol, previous: Linearization | None = None) -> Linearization:
-    """The trajectory of a solution (joints by spline, base from the support, legs closed)."""
-    robot, setup = problem.robot, problem.setup
-
-    def configuration(s):
-        q, _, _ = sol.joints(np.array([float(s) * sol.T]))
-        return support_configuration(robot, setup, q[0])
-
-    return Linearization(robot, configuration, previous=previous)
 
 
 class _Context:

@@ -33,7 +33,8 @@ from __future__ import annotations
 import numpy as np
 
 from .collision_model import collision_model
-from .constraint import _root_placement, body_frames, default_linearization, soft_support
+from .hull_support import _root_placement, body_frames, soft_support
+from .trajectory import default_linearization
 from .distance import body_witnesses
 
 VARS_PER_PAIR = 3    # n (a's frame), per pair and point
@@ -65,7 +66,7 @@ def plane_rows(pt, cm, pairs, frames, aux, beta: float):
 def plane_start(cm, robot, setup, pairs, solution, s_values) -> np.ndarray:
     """(len(s), 3 per pair) start normals at a solution: coal's closest-point normal in a's
     frame."""
-    from .constraint import support_configuration
+    from .trajectory import support_configuration
 
     out = np.zeros((len(s_values), VARS_PER_PAIR * len(pairs)))
     for k, s in enumerate(s_values):

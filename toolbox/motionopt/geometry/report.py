@@ -28,7 +28,7 @@ def time_grid(T: float, rate: float = RATE) -> np.ndarray:
 
 def configurations(robot, setup, q_joints: np.ndarray) -> np.ndarray:
     """(N, nq) full configurations of joint trajectories (N, n): base from the support."""
-    from .constraint import support_configuration
+    from .trajectory import support_configuration
 
     return np.array([support_configuration(robot, setup, q) for q in q_joints])
 
