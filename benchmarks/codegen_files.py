@@ -48,6 +48,7 @@ class _Stop(Exception):
 def study_functions(study: str, hessian: str) -> list:
     """[(stem, [casadi Functions])] of the study's first transcription, cold (largest first)."""
     import motionopt.optimize.nlp as nlp
+    import motionopt.optimize.nlp.functions as nlp_functions
     from motionopt.optimize.posture import resolve_postures
     from motionopt.problem.build import build_problem
     from motionopt.study.loader import load_study
@@ -56,7 +57,7 @@ def study_functions(study: str, hessian: str) -> list:
     config, _ = resolve_postures(config)
     problem = build_problem(config)
     sources: dict = {}
-    real_generate, real_builder = nlp.generate, nlp.LibraryBuilder
+    real_generate, real_builder = nlp_functions.generate, nlp_functions.LibraryBuilder
 
     def generate(funs, stack=False):
         source = real_generate(funs, stack)
@@ -75,7 +76,8 @@ def study_functions(study: str, hessian: str) -> list:
 
     import motionopt.optimize.compiled as compiled
 
-    nlp.generate, nlp.LibraryBuilder, compiled.generate = generate, Capture, generate
+    nlp_functions.generate, nlp_functions.LibraryBuilder = generate, Capture
+    compiled.generate = generate
     try:
         nlp.Transcription(problem, np.linspace(0, 1, int(config["discretization"]["constraint_points"])),
                           hessian=hessian, compile=True, cache={})
@@ -83,7 +85,8 @@ def study_functions(study: str, hessian: str) -> list:
     except _Stop as stop:
         todo = stop.args[0]
     finally:
-        nlp.generate, nlp.LibraryBuilder, compiled.generate = real_generate, real_builder, real_generate
+        nlp_functions.generate, nlp_functions.LibraryBuilder = real_generate, real_builder
+        compiled.generate = real_generate
     out = [(Path(item[0]).stem, sources[item[1]]) for item in todo]
     return sorted(out, key=lambda item: -sum(f.n_instructions() for f in item[1]))
 

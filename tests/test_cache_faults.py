@@ -95,7 +95,7 @@ def test_a_library_built_before_hashes_were_recorded_is_adopted_when_complete(pr
 
 
 def test_the_transcription_rebuilds_damaged_libraries_and_still_solves(private_cache, capfd):
-    """The per-point libraries of optimize/nlp.py (the rotor: a one-joint problem, compiled in
+    """The per-point libraries of optimize/nlp/ (the rotor: a one-joint problem, compiled in
     seconds): every cached library damaged, the next transcription rebuilds them all."""
     from motionopt.problem.build import build_problem
     from motionopt.optimize.solve import solve
