@@ -37,7 +37,9 @@ def _sparsity_text(sp: ca.Sparsity) -> str:
 class FunctionFactory:
     """Per-point Functions of a `Transcription` (a mixin: reads `problem`, `groups`, `hessian`,
     `compile`, `threads`, `progress`, `cache`, `timing`; the Hessian's local assembly is
-    `hessian.HessianFunctions`')."""
+    `hessian.HessianAssembly`'s). The sources of `_dyn_sx`, `_jacobian_sx`, `_adjoint_sx` and
+    `_curvature_sx` are part of their libraries' keys (`_code_key`): an edit, or a move that
+    changes their indentation, builds new libraries."""
 
     def _key(self, *parts):
         return ("compiled" if self.compile else "sx",) + parts

@@ -18,7 +18,8 @@ from .maps import PointMaps, _sparse_sum
 
 class HessianAssembly:
     """The Hessian of a `Transcription` (a mixin: uses its per-point Functions, `FunctionFactory`,
-    and its maps, `PointMaps`)."""
+    and its maps, `PointMaps`). `_local_function`'s source is part of its libraries' keys
+    (`_code_key`; see `Transcription` at the end of this module)."""
 
     def _union_sparsities(self):
         """Sparsity of Phi_yy, Phi_yz, Phi_zz over every criterion and constraint of the problem

@@ -46,7 +46,8 @@ class GroupMap(NamedTuple):
 
 
 class PointMaps:
-    """The linear maps of a `Transcription` (a mixin: reads `problem`, `layout` and `n_x`)."""
+    """The linear maps of a `Transcription` (a mixin: reads `problem`, `layout` and `n_x`).
+    `_local_matrix`'s source is part of the local assembly's library keys (`_code_key`)."""
 
     @property
     def n_local(self) -> int:
