@@ -4,7 +4,7 @@ Checked when the study loads, before anything is built: `integration_points: 100
 `post.rate: 1e12` would otherwise allocate gigabytes to terabytes after the solve and end in an
 empty "MemoryError". Each message says the limit, a memory estimate for the study's robot and the
 variable that raises the limit. The estimates are orders of magnitude, from measurements on
-mini_biped (the per-point derivative blocks of problem.nlp are n_local^2 doubles, n_local =
+mini_biped (the per-point derivative blocks of optimize.nlp are n_local^2 doubles, n_local =
 (degree + 1) x joints + 1: 24 kB a point for 13 joints, measured 23 kB).
 """
 
