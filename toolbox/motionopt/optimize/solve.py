@@ -16,6 +16,7 @@ from ..core.phases import announce
 from ..problem.build import MotionProblem
 from .nlp import Transcription
 from ..motion.solution import Solution
+from .start import default_guess, solution_from_x  # noqa: F401 (callers import them here)
 
 _STATUS = {
     "Solve_Succeeded": "converged",
@@ -130,33 +131,6 @@ def _iterations(stats: dict, ipopt: dict) -> int:
     except (TypeError, ValueError):
         return 0
     return n if 0 <= n <= int(ipopt.get("max_iter", 3000)) + 1 else 0
-
-
-def default_guess(problem: MotionProblem) -> np.ndarray:
-    """Constant posture at the initial configuration; extra contacts share the weight."""
-    lay, robot = problem.layout, problem.robot
-    q0 = problem.initial_q[robot.q_index]
-    qf = problem.final_q[robot.q_index]
-    ramp = problem.spline.greville()[:, None]
-    C = q0[None, :] * (1 - ramp) + qf[None, :] * ramp
-    wrenches = {}
-    ground = [c for c in lay.wrench_contacts if c not in robot.grasps]  # grasps start at zero
-    if ground:
-        share = robot.total_mass * 9.81 / (len(ground) + 1)
-        for c in ground:
-            W = np.zeros((lay.n_wrench_coef, 6))
-            W[:, 2] = share
-            wrenches[c] = W
-    return lay.x_from(C, wrenches, problem.duration)
-
-
-def solution_from_x(problem: MotionProblem, x: np.ndarray, s_con: np.ndarray) -> Solution:
-    lay = problem.layout
-    T = float(x[lay.time_index]) if lay.free_time else problem.duration
-    return Solution(joint_names=problem.robot.joint_names, degree=problem.spline.degree,
-                    coefficients=lay.joint_coefficients(x), T=T,
-                    wrench_coefficients=lay.wrench_coefficients(x), x=np.array(x), s_con=np.array(s_con),
-                    closed_joints=tuple(problem.robot.joint_names[d] for d in problem.setup.driven_dofs))
 
 
 def default_threads() -> int:

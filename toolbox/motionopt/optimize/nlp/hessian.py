@@ -5,7 +5,6 @@ adds every point's values to triu(H)."""
 
 from __future__ import annotations
 
-from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
@@ -80,7 +79,7 @@ class HessianAssembly:
             self._register(self._key("local_h", curv), stem + "_h", make_h(), todo, loads)
             self._register(self._key("local_m", curv), stem + "_m", make_m(), todo, loads)
             return
-        code = _code_key(Transcription._local_function, Transcription._local_matrix)
+        code = _code_key(HessianAssembly._local_function, PointMaps._local_matrix)
         parts = (dyn_src, code, stem, str(self.n_local),
                  *(_sparsity_text(sp) for sp in (sp_jy, sp_c, sp_yy, sp_yz, sp_zz)))
         for part, make in (("_h", make_h), ("_m", make_m)):
@@ -250,11 +249,3 @@ class HessianAssembly:
             M = local(jy, hyy, hyz, hzz, c, basis)
             self.cache[key] = ca.Function("mo_point_hess_" + _tag(grp), [z, p, w, lam, sigma, basis], [M])
         return self.cache[key]
-
-
-# `_local_function`'s source is part of its libraries' cache key (`_code_key`) and names the two
-# methods it hashes as `Transcription._local_function` and `Transcription._local_matrix` (they were
-# methods of that one class): the name is bound here to them, so the source, and with it the keys of
-# the libraries already built, is unchanged by the split
-Transcription = SimpleNamespace(_local_function=HessianAssembly._local_function,
-                                _local_matrix=PointMaps._local_matrix)

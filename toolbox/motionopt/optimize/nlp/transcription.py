@@ -175,7 +175,7 @@ class Transcription(FunctionFactory, PointMaps, Derivatives, HessianAssembly):
         """x with this transcription's own variables: the layout's part of x, then the values of
         x's own variables with the same key (`keys`: the aux_keys of x's transcription), the rest
         from each block's `aux_init` at the layout part's solution."""
-        from ..solve import solution_from_x
+        from ..start import solution_from_x
 
         x = np.asarray(x, float)
         n = self.layout.n_x
