@@ -119,8 +119,11 @@ class Solves:
         self.time_limit, self.started = time_limit, started
         self.log = SolveLog()
 
-    def __call__(self, problem, s_con, **kwargs):
-        """One timed solve within what is left of the time limit, recorded in the log."""
-        return self.log.add(timed_solve(self.phases, problem, s_con, options=self.solver, cache=self.cache,
+    def __call__(self, problem, s_con, *, own_cache: bool = False, **kwargs):
+        """One timed solve within what is left of the time limit, recorded in the log.
+        `own_cache`: with a function cache of its own (another problem of the same points, whose
+        per-point Functions have the same names: optimize.guess's pre-solve)."""
+        cache = {} if own_cache else self.cache
+        return self.log.add(timed_solve(self.phases, problem, s_con, options=self.solver, cache=cache,
                                         progress=self.progress,
                                         time_limit=remaining(self.time_limit, self.started), **kwargs))

@@ -41,6 +41,8 @@ def plan(problem, solver: dict, disc: dict) -> str:
     refine = disc.get("refinement") or {}
     what = (f"{len(stages)} friction stages ({', then '.join(stages)}), each warm from the previous"
             if schedule else "one IPOPT solve")
+    if solver.get("guess", "straight_line") == "kinematic":
+        what = "a kinematic guess (kinematic rows only), then " + what
     if refine.get("enabled", True):
         what += f"; then up to {int(refine.get('max_rounds', 3))} refinement rounds while the dense check fails"
     hessian = solver.get("hessian", "gauss-newton")
@@ -60,6 +62,8 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
     time_limit = float(solver.get("time_limit") or 0) or None
     solves = Solves(solver, cache, progress, phases, time_limit, time.perf_counter())
     announce(progress, "solve", plan(problem, solver, disc))
+    if warm_x is None and solver.get("guess", "straight_line") == "kinematic":
+        warm_x = _kinematic_start(problem, s_con, solves)
     if warm_x is not None:
         problem = relinearize_x(problem, warm_x, s_con)
     stages, problem = continuation(problem, s_con, solver=solver, cache=cache, x0=warm_x,
@@ -72,6 +76,19 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
     result = refinement_rounds(problem, s_con, solves, disc, x=x, stage=stage, label=label)
     solves.log.stamp(result.outcome)
     return result
+
+
+def _kinematic_start(problem, s_con, solves: Solves):
+    """The start of `solver.guess: kinematic` (optimize.guess), or None (the straight line) when
+    its pre-solve did not converge, said on the progress stream."""
+    from ..core.phases import announce
+    from .guess import kinematic_guess
+
+    x, out = kinematic_guess(problem, s_con, solves)
+    if x is None:
+        announce(solves.progress or sys.stderr, "solve", f"kinematic guess ended {out.status}: "
+                 "from the straight line instead")
+    return x
 
 
 def refinement_rounds(problem, s_con, solves: Solves, disc: dict, *, x, stage, label: str) -> Optimized:
