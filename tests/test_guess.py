@@ -4,6 +4,7 @@ whole optimization from it converges with the pre-solve counted among its solves
 
 import io
 import re
+from pathlib import Path
 
 import numpy as np
 
@@ -15,6 +16,8 @@ from motionopt.problem.build import build_problem
 from motionopt.verify.verify import verify
 
 from optim_cases import study_config
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def _mini_kick(**overrides):
@@ -61,3 +64,20 @@ def test_an_optimization_from_the_kinematic_guess_converges_and_counts_it():
     # the pre-solve is the first of the solves the outcome sums
     assert len(out.timing["solve_iterations"]) >= 2
     assert out.iterations == sum(out.timing["solve_iterations"])
+
+
+def test_the_default_guess_keeps_every_stored_point_identity(tmp_path):
+    """`solver.guess` came after result stores existed: at its default (the earlier behaviour) it
+    is not in the resolved config, so a point's hash is what it was; set, it is."""
+    from motionopt.study.loader import load_study
+
+    base = tmp_path / "kick.yaml"
+    base.write_text("name: g\nextends: " + str(REPO / "studies" / "mini_kick.yaml") + "\n")
+    kin = tmp_path / "kin.yaml"
+    kin.write_text(base.read_text() + "solver: {guess: kinematic}\n")
+    said = tmp_path / "said.yaml"
+    said.write_text(base.read_text() + "solver: {guess: straight_line}\n")
+    (plain,), (kinematic,), (explicit,) = (load_study(p).points for p in (base, kin, said))
+    assert "guess" not in plain.resolved()["solver"]
+    assert kinematic.resolved()["solver"]["guess"] == "kinematic"
+    assert explicit.hash == plain.hash != kinematic.hash

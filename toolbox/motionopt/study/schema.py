@@ -58,6 +58,13 @@ def _folder_name(v: str) -> str:
     return v
 
 
+# Options added after result stores existed, whose default reproduces the earlier behaviour: at
+# their default they stay out of the resolved config, and so out of the point hash (every stored
+# point keeps its identity); set to anything else they are in it. The stages read them with
+# that default.
+LATER_OPTIONS = {("solver", "guess"): "straight_line"}
+
+
 class StudyConfig(Model):
     """One study (its `extends` already merged): a motion problem, or a sweep of them."""
 
@@ -115,10 +122,14 @@ class StudyConfig(Model):
         return self
 
     def resolved_dict(self) -> dict:
-        """Fully resolved plain data (defaults included; tuples as lists, mappings as dicts)."""
+        """Fully resolved plain data (defaults included; tuples as lists, mappings as dicts),
+        except the options of `LATER_OPTIONS` at their defaults."""
         data = _plain(self.model_dump(mode="json", by_alias=True))
         for kind in ("criteria", "constraints"):  # type and name first: easier to read
             data[kind] = [{"type": t["type"], "name": t["name"], **t} for t in data[kind]]
+        for (section, key), default in LATER_OPTIONS.items():
+            if data.get(section, {}).get(key) == default:
+                del data[section][key]
         return data
 
     def without_sweep(self) -> "StudyConfig":
