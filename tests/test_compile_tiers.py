@@ -2,6 +2,7 @@
 process that optimizes them (problem.background_build), on tiny Functions in a private cache."""
 
 import json
+import os
 import time
 
 import casadi as ca
@@ -99,3 +100,11 @@ def test_compile_mode_comes_from_the_environment(monkeypatch):
     monkeypatch.setenv(compiled.COMPILE_ENV, "fast")
     with pytest.raises(UserError, match="MOTIONOPT_COMPILE='fast': expected one of tiered, optimized, quick"):
         compiled.compile_mode()
+
+
+def test_building_in_process_keeps_the_callers_priority(tmp_path):
+    """Only the detached build process runs at nice 19: `run` called in-process (as above) leaves
+    the caller's priority alone (the test suite ran niced after it before)."""
+    before = os.nice(0)
+    background_build.run(tmp_path)  # nothing queued: returns at once
+    assert os.nice(0) == before

@@ -88,10 +88,6 @@ def run(codegen: Path) -> int:
     from ..core.cache import verify_cached
     from ..core.errors import UserError
 
-    try:
-        os.nice(19)
-    except OSError:
-        pass
     built = 0
     try:
         lock = open(codegen / LOCK, "a")
@@ -131,4 +127,10 @@ def run(codegen: Path) -> int:
 
 
 if __name__ == "__main__":
+    # the lowest priority for the detached process only (not in `run`: a caller in-process, e.g.
+    # a test, would keep nice 19 for everything it does afterwards)
+    try:
+        os.nice(19)
+    except OSError:
+        pass
     run(Path(sys.argv[1]))
