@@ -13,7 +13,7 @@ that fixing the first joint has at a hanging arm (two joints then move the wrist
 The wrist position gives one scalar equation in the elbow angle, solved by a few Newton steps
 from a guess (the mirror arm's elbow for symmetric grasps); then the shoulder angles and the
 wrist (z-x-y angles) follow in closed form. The formulas work on casadi SX and DM alike;
-`motionopt.physics.numeric.close_arms` is the Pinocchio twin the results are verified against.
+`motionopt.physics.numeric.close_chains` is the Pinocchio twin the results are verified against.
 """
 
 from __future__ import annotations

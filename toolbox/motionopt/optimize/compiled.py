@@ -15,7 +15,7 @@ Two builds of every library (`Build`, `choose`): a quick one (-O0: a few times f
 1.2-3.5x slower to run) and an optimized one (-O1; casadi's avoid_stack for the curvature, 2.3x
 faster than with local variables). By default (`MOTIONOPT_COMPILE=tiered`) a library missing from
 the cache is built quick, used at once, and its optimized build is queued for a background process
-(`problem.background_build`, nice 19) that later runs load instead; `optimized` builds the
+(`optimize.background_build`, nice 19) that later runs load instead; `optimized` builds the
 optimized libraries at once (slower first run, no background process), `quick` never optimizes.
 Measured in docs/performance.md, "Cold start".
 """

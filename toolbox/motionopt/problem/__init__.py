@@ -1,1 +1,1 @@
-"""The symbolic optimisation problem: decision-variable layout, per-point functions, named terms, NLP."""
+"""The optimisation problem as a description: layout, per-point symbols, named terms (NLP: optimize/nlp)."""

@@ -1,7 +1,7 @@
 """The stage sections of the study schema: `solver`, `post`, `exports`, `dashboard`, `simulate`.
 
 Their choices and value rules are the stages' own, taken from the stages' light option modules
-(no casadi, MuJoCo or numpy graph code: `ipopt_options`, `problem.hessians`, `export.FORMATS`,
+(no casadi, MuJoCo or numpy graph code: `optimize.ipopt_options`, `optimize.hessians`, `export.FORMATS`,
 `post.options`, `simulate.choices`, `simulate.options`), so what a stage would refuse after the
 solve is refused when the study loads.
 """
