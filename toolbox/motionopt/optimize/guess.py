@@ -7,10 +7,13 @@ smoothness criterion (the integral of |q_ss|^2), solved once; its joints and dur
 default guess's contact wrenches, start the friction continuation. Why: from the straight line
 (for the kick a standing posture) IPOPT's first steps run bodies through each other while the
 dynamics rows are far from holding, and a pair through each other costs tens of iterations to
-undo (docs/performance.md, issue 19); the pre-solve costs no dynamics and gives a start where
-the motion's targets and every geometry row already hold. Measured on the Talos kick: 70 + 266
-iterations, 76.53 J, no refinement round, against 361 iterations, 90.15 J and one round from
-the straight line.
+undo (docs/performance.md, issue 19); the pre-solve's start meets the motion's targets and every
+geometry row. Its rows need no dynamics, but its transcription still evaluates the per-point
+dynamics Functions, so an iteration costs about what one of the full problem does. Not the
+default (docs/performance.md, "A kinematic guess"): on the Talos kick `motionopt run` takes 489
+iterations (the guess's 70 included) to 76.27 J with no refinement round, against 361 to
+90.15 J and one round from the straight line, and post fails on the transition into its start
+posture; the throw takes 541 iterations against 319.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ KINEMATIC_FAMILIES = frozenset({"body_position", "body_orientation", "body_veloc
                                 "self_collision", "ground_clearance", "contact_closure",
                                 "com_over_support"})
 GUESSES = ("straight_line", "kinematic")
+DEFAULT_GUESS = GUESSES[0]  # the earlier behaviour: out of the point hash (study.schema.LATER_OPTIONS)
 
 
 def kinematic_problem(problem):

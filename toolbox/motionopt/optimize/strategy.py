@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .continuation import Solves, continuation, friction_schedule, relinearize, relinearize_x
+from .guess import DEFAULT_GUESS
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,7 +42,7 @@ def plan(problem, solver: dict, disc: dict) -> str:
     refine = disc.get("refinement") or {}
     what = (f"{len(stages)} friction stages ({', then '.join(stages)}), each warm from the previous"
             if schedule else "one IPOPT solve")
-    if solver.get("guess", "straight_line") == "kinematic":
+    if solver.get("guess", DEFAULT_GUESS) == "kinematic":
         what = "a kinematic guess (kinematic rows only), then " + what
     if refine.get("enabled", True):
         what += f"; then up to {int(refine.get('max_rounds', 3))} refinement rounds while the dense check fails"
@@ -62,7 +63,7 @@ def optimize(problem, *, solver: dict, warm_x=None, progress=None, cache=None, p
     time_limit = float(solver.get("time_limit") or 0) or None
     solves = Solves(solver, cache, progress, phases, time_limit, time.perf_counter())
     announce(progress, "solve", plan(problem, solver, disc))
-    if warm_x is None and solver.get("guess", "straight_line") == "kinematic":
+    if warm_x is None and solver.get("guess", DEFAULT_GUESS) == "kinematic":
         warm_x = _kinematic_start(problem, s_con, solves)
     if warm_x is not None:
         problem = relinearize_x(problem, warm_x, s_con)

@@ -1,11 +1,9 @@
 """Studies: YAML files that describe one motion problem or a sweep of them, and how they are run.
 
 A study file is validated into an immutable `StudyConfig` (schema.py); `load_study` adds where every
-value came from and the expanded sweep points; `run_study` solves the points in parallel (local
-processes or a Dask cluster) into a result store with one folder per point.
+value came from and the expanded sweep points. Running them is `motionopt.runs` (`run_study`).
 
-This package module stays light (the CLI imports `motionopt.runs.commands` at start-up): the public
-names below are imported on first use.
+This package module stays light: the public names below are imported on first use.
 """
 
 from __future__ import annotations

@@ -23,6 +23,8 @@ from typing import Annotated, Optional
 
 from pydantic import AfterValidator, Field, model_validator
 
+from ..optimize.guess import DEFAULT_GUESS
+
 # re-exported: callers import the models and helpers from motionopt.study.schema
 from .identity import _plain, canonical_json, point_hash  # noqa: F401
 from .motion import (OBJECT_MAX_INERTIA, OBJECT_MAX_MASS, OBJECT_MAX_POSITION, OBJECT_MAX_SIZE,  # noqa: F401
@@ -62,7 +64,7 @@ def _folder_name(v: str) -> str:
 # their default they stay out of the resolved config, and so out of the point hash (every stored
 # point keeps its identity); set to anything else they are in it. The stages read them with
 # that default.
-LATER_OPTIONS = {("solver", "guess"): "straight_line"}
+LATER_OPTIONS = {("solver", "guess"): DEFAULT_GUESS}
 
 
 class StudyConfig(Model):

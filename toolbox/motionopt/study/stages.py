@@ -14,7 +14,7 @@ from pydantic import AfterValidator, Field, model_validator
 # the choices of the enumerated fields come from the modules that use them (light ones: no casadi,
 # no MuJoCo), so a value added there is accepted here
 from ..export import FORMATS as EXPORT_FORMATS
-from ..optimize.guess import GUESSES
+from ..optimize.guess import DEFAULT_GUESS, GUESSES
 from ..optimize.ipopt_options import LINEAR_SOLVERS
 from ..optimize.hessians import HESSIANS
 from ..simulate.choices import COLLISION_MODES, FRICTION_MODELS, GROUND_PRESETS, SOURCES
@@ -44,7 +44,7 @@ class Solver(Model):
     compile: Bool = True
     time_limit: Positive = 900.0
     warm_start: Name = "nearest"  # 'nearest' | 'none' | path to a finished run folder
-    guess: Literal[GUESSES] = "straight_line"  # the start without a warm start (optimize.guess)
+    guess: Literal[GUESSES] = DEFAULT_GUESS  # the start without a warm start (optimize.guess)
     options: Annotated[Map(Scalar), AfterValidator(_ipopt_options)] = Field(default_factory=lambda: FrozenDict())
 
 
