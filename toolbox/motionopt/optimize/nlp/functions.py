@@ -15,6 +15,13 @@ from ..compiled import OPTIMIZED, Build, LibraryBuilder, choose, compile_mode, g
 from ..compiled import load as load_external
 from .groups import Group, _point_outputs, _tag
 
+# Options of the per-point SX Functions. No common-subexpression elimination (casadi's `cse`):
+# it changes no value (a shared subexpression evaluates to the same bits either way) and saved
+# 2-5% of the instructions (the planes' Jacobian 39%), but took 45 of the kick's 57 s of symbolic
+# build, 20 s of them on the self-collision block's Hessian alone, in every run and again when a
+# round rebuilds a block (docs/performance.md, "Cold start").
+SX_OPTIONS: dict = {}
+
 # The curvature's optimized build: casadi's avoid_stack (work values in the work array): measured
 # 2.3x faster per call than with local variables at -O1 on Talos (docs/performance.md, "Cold start")
 CURVATURE_BUILD = Build("-O1", stack=True)
@@ -284,8 +291,8 @@ class FunctionFactory:
             H = ca.triu(H + ca.diagcat(ik_curv(pt.z, v[:n_q]), ca.SX(n_aux, n_aux)))
         return [f, f.jacobian(),  # jac_<tag>: casadi's MX AD through the compiled code uses it
                 ca.Function(tag + "_jac", [z, p], [g, ca.jacobian(g, z)], ["z", "p"], ["g", "jac"],
-                            {"cse": True}),
-                ca.Function(tag + "_hess", [z, p, lam], [H], ["z", "p", "lam"], ["h"], {"cse": True})]
+                            dict(SX_OPTIONS)),
+                ca.Function(tag + "_hess", [z, p, lam], [H], ["z", "p", "lam"], ["h"], dict(SX_OPTIONS))]
 
     def _register(self, key, stem, funs, todo, loads):
         """Interpreted: keep the SX Functions; compiled: one library keyed by its C source."""

@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 
 from ..compiled import choose
-from .functions import _code_key, _sparsity_text
+from .functions import SX_OPTIONS, _code_key, _sparsity_text
 from .groups import Group, _tag
 from .maps import PointMaps, _sparse_sum
 
@@ -64,7 +64,7 @@ class HessianAssembly:
             cross = ca.mtimes(jy.T, hyz)
             U = ca.triu(ca.mtimes(jy.T, ca.mtimes(hyy, jy)) + cross + cross.T + hzz + c)
             memo.append(ca.Function(stem + "_h", [jy, hyy, hyz, hzz, c], [U],
-                                    ["jy", "hyy", "hyz", "hzz", "c"], ["u"], {"cse": True}))
+                                    ["jy", "hyy", "hyz", "hzz", "c"], ["u"], dict(SX_OPTIONS)))
             return memo
 
         def make_m():
@@ -73,7 +73,7 @@ class HessianAssembly:
             H = U + ca.triu(U, False).T
             Lk = self._local_matrix(basis)
             M = ca.triu(ca.mtimes(Lk.T, ca.mtimes(H, Lk)))
-            return [ca.Function(stem + "_m", [U, basis], [M], ["u", "basis"], ["m"], {"cse": True})]
+            return [ca.Function(stem + "_m", [U, basis], [M], ["u", "basis"], ["m"], dict(SX_OPTIONS))]
 
         if not self.compile:
             self._register(self._key("local_h", curv), stem + "_h", make_h(), todo, loads)
