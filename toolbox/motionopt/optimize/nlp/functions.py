@@ -15,11 +15,13 @@ from ..compiled import OPTIMIZED, Build, LibraryBuilder, choose, compile_mode, g
 from ..compiled import load as load_external
 from .groups import Group, _point_outputs, _tag
 
-# Options of the per-point SX Functions. No common-subexpression elimination (casadi's `cse`):
-# it changes no value (a shared subexpression evaluates to the same bits either way) and saved
-# 2-5% of the instructions (the planes' Jacobian 39%), but took 45 of the kick's 57 s of symbolic
-# build, 20 s of them on the self-collision block's Hessian alone, in every run and again when a
-# round rebuilds a block (docs/performance.md, "Cold start").
+# Options of the separate blocks' derivatives and the local Hessian assembly: no common-
+# subexpression elimination (casadi's `cse`). It took 45 of the kick's 60 s of symbolic build (20 s
+# on the self-collision block's Hessian alone), in every run and again when a round rebuilds a
+# block, for 2-10% fewer instructions; on these Functions it changes no bit (tests/test_sx_options.py).
+# The dynamics, its Jacobian and curvature and the groups keep `cse`: their graphs are
+# differentiated further, or it changes their round-off and with it the solver's path
+# (docs/performance.md, "Cold start").
 SX_OPTIONS: dict = {}
 
 # The curvature's optimized build: casadi's avoid_stack (work values in the work array): measured
