@@ -14,8 +14,7 @@ from pydantic import BaseModel, ValidationError
 from motionopt.study.diagnostics import _split, model_keys
 from motionopt.study.loader import dump_study, load_study
 from motionopt.export import FORMATS
-from motionopt.optimize.ipopt_options import LINEAR_SOLVERS
-from motionopt.optimize.hessians import HESSIANS
+from motionopt.optimize.options import HESSIANS, LINEAR_SOLVERS
 from motionopt.simulate.choices import COLLISION_MODES, FRICTION_MODELS, GROUND_PRESETS, SOURCES
 from motionopt.simulate.variants import VARIANTS
 from motionopt.study.schema import (CONSTRAINT_TYPES, CRITERION_TYPES, Exports, FrozenDict, Simulate, Solver,

@@ -2,9 +2,11 @@
 optimize (continuation, refinement: optimize.strategy), the point's geometry, then the stages
 downstream of the optimizer (reference at controller rate, post-processing, exports, simulation).
 
-`run_point(config, out_dir, warm_start)` is the study runner's default job. It writes the point's
-files (solution.npz, reference.npz, post.json, exports) atomically and returns the summary record,
-which the study store writes last as summary.json. A solver failure is a status, not an exception.
+`run_point(config, out_dir, warm_start)` is the study runner's default job. It reads the point's
+resolved config into the schema once (`study.point.point_config`) and hands each stage its frozen
+section (`Solver`, `Post`, `Exports`, `Simulate`). It writes the point's files (solution.npz,
+reference.npz, post.json, exports) atomically and returns the summary record, which the study
+store writes last as summary.json. A solver failure is a status, not an exception.
 """
 
 from __future__ import annotations
@@ -47,10 +49,12 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
     from .geometry.summary import geometry_summary
     from .optimize.background_build import start_after_run
     from .optimize.posture import resolve_postures
-    from .optimize.strategy import optimize
+    from .optimize.stage import optimize_stage
     from .optimize.warm import warm_start_x
     from .problem.build import build_problem
+    from .study.point import point_config
 
+    study = point_config(config)  # read once: the stages get its sections
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     progress = _Tee(out_dir / "solve.log", os.environ.get(PROGRESS_ENV) == "1")
@@ -60,24 +64,23 @@ def run_point(config: dict, out_dir: Path, warm_start: Path | None = None) -> di
         try:
             with phases("postures"):
                 motion_config, posture_summaries = resolve_postures(config, progress)
-            phases.transfer(sum(p.get("compile_seconds", 0.0) for p in posture_summaries.values()),
+            phases.transfer(sum(p["compile_seconds"] for p in posture_summaries.values()),
                             "postures", "compile")
         except SolverFailure as exc:
             return {"status": "failed", "solver_status": "posture", "error": str(exc),
                     "iterations": 0, "criterion": None, "final_time": None,
                     "phases": phases.rounded()}
-        with phases("build", _describe_build(motion_config)):
+        with phases("build", _describe_build(study)):
             problem = build_problem(motion_config)
         warm_x, warm_error = warm_start_x(problem, warm_start)
         if warm_error:
             print(f"warm start not used: {warm_error}", file=progress, flush=True)
-        result = optimize(problem, solver=dict(config.get("solver") or {}), warm_x=warm_x,
-                          progress=progress, phases=phases)
-        result.outcome.solution.save(out_dir / "solution.npz")
+        result = optimize_stage(problem, study.solver, out_dir, warm_x=warm_x, progress=progress,
+                                phases=phases)
         geometry = geometry_summary(result.problem, result.outcome.solution, result.verification, progress)
         summary = _summary(result, geometry, list(problem.terms.notes), posture_summaries,
                            warm_start if warm_x is not None else None, warm_error)
-        _downstream(result.problem, result.outcome, config, out_dir, summary, progress, phases)
+        _downstream(result.problem, result.outcome, study, out_dir, summary, progress, phases)
         start_after_run(result.outcome, progress)
         summary["phases"] = phases.rounded()
         summary["total_seconds"] = round(time.perf_counter() - t0, 3)
@@ -128,19 +131,19 @@ def _summary(result, geometry: dict, notes: list, posture_summaries: dict, warm_
     return summary
 
 
-def _describe_build(config: dict) -> str:
+def _describe_build(study) -> str:
     """The 'build' phase's announcement: what is being built, with its sizes."""
-    disc, motion = config.get("discretization") or {}, config.get("motion") or {}
-    contacts = ", ".join(motion.get("contacts") or []) or "no contact"
-    return (f"the optimization problem of robot {config.get('robot')} on {contacts}: "
-            f"{disc.get('coefficients')} spline coefficients per joint, "
-            f"{disc.get('integration_points')} integration and {disc.get('constraint_points')} "
-            f"constraint points, {len(config.get('constraints') or [])} constraint terms")
+    disc = study.discretization
+    contacts = ", ".join(study.motion.contacts) or "no contact"
+    return (f"the optimization problem of robot {study.robot} on {contacts}: "
+            f"{disc.coefficients} spline coefficients per joint, "
+            f"{disc.integration_points} integration and {disc.constraint_points} "
+            f"constraint points, {len(study.constraints)} constraint terms")
 
 
-def _downstream(problem, outcome, config, out_dir: Path, summary: dict, progress, phases=None):
+def _downstream(problem, outcome, study, out_dir: Path, summary: dict, progress, phases=None):
     """Reference at controller rate, post-processing report, exports, simulation (each failure is
-    recorded in the summary)."""
+    recorded in the summary). `study`: the point's `StudyConfig`."""
     from .core.phases import Phases, announce
     from .export.stage import export_stage
     from .physics.sampling import sample_reference
@@ -148,35 +151,35 @@ def _downstream(problem, outcome, config, out_dir: Path, summary: dict, progress
     from .simulate.stage import simulate_stage, with_plant
 
     phases = phases if phases is not None else Phases(progress)
-    post_cfg = config.get("post") or {}
-    if not post_cfg.get("enabled", True):
+    post = study.post
+    if not post.enabled:
         return
-    rate = float(post_cfg.get("rate", 200.0))
-    meta = {"study": config.get("name"), "status": outcome.status,
+    rate = float(post.rate)
+    meta = {"study": study.name, "status": outcome.status,
             "criterion": outcome.criterion, "final_time": outcome.solution.T}
     n = max(int(round(outcome.solution.T * rate)), 1) + 1
     with phases("reference", f"the motion at {rate:g} Hz ({n} samples) recomputed with Pinocchio"):
-        ref = with_plant(sample_reference(problem, outcome.solution, rate, meta), problem.robot, config)
+        ref = with_plant(sample_reference(problem, outcome.solution, rate, meta), problem.robot, study)
         ref.save(out_dir / "reference.npz")
     summary["reference"] = "reference.npz"
     with phases("post", "checks against the robot's limits (between the points, toppra, retiming, "
                         "ruckig transitions from and to rest)"):
-        post_stage(problem.robot, config, post_cfg, ref, out_dir, summary)
+        post_stage(problem.robot, post, ref, out_dir, summary, motion=study.motion, robot_source=study.robot)
     if summary.get("post_error"):
         announce(progress, "post", f"failed: {summary['post_error']}")
     else:
         announce(progress, "post", "ok: every check passes" if summary.get("post_ok")
                  else f"FAILED: {summary.get('post_failure') or 'see post.json'}")
-    formats = list((config.get("exports") or {}).get("formats") or [])
+    formats = list(study.exports.formats)
     if formats:
         with phases("export", f"{', '.join(formats)} into export/"
                               + (" (an FMU's C is compiled once per machine)"
                                  if any(f.startswith("fmu") for f in formats) else "")):
-            export_stage(config, formats, ref, out_dir, summary, progress)
-    sim_cfg = config.get("simulate") or {}
-    if sim_cfg.get("enabled"):
-        variants = len(sim_cfg.get("robustness") or [])
+            export_stage(study.exports, study.name, ref, out_dir, summary, progress)
+    sim = study.simulate
+    if sim.enabled:
+        variants = len(sim.robustness)
         with phases("simulate", "the motion on the MuJoCo plant, PD + feed-forward at "
-                                f"{float(sim_cfg.get('control_rate', 1000.0)):g} Hz"
+                                f"{float(sim.control_rate):g} Hz"
                                 + (f", then {variants} robustness variants" if variants else "")):
-            simulate_stage(sim_cfg, out_dir, summary, progress)
+            simulate_stage(sim, out_dir, summary, progress)

@@ -9,10 +9,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-FORMATS = ("csv", "openhrp", "fmu2", "fmu3")
-DEFAULT_FORMATS = ("csv", "fmu2")
-INTERPOLATIONS = ("linear", "hermite")
-END_BEHAVIOURS = ("hold", "loop")
+from .options import DEFAULT_FORMATS, END_BEHAVIOURS, FORMATS, INTERPOLATIONS
 
 __all__ = ["DEFAULT_FORMATS", "END_BEHAVIOURS", "FORMATS", "INTERPOLATIONS", "export_reference"]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from . import END_BEHAVIOURS, FORMATS, INTERPOLATIONS
+from .options import END_BEHAVIOURS, FORMATS, INTERPOLATIONS
 
 
 def register(subparsers) -> None:

@@ -24,8 +24,6 @@ import dataclasses
 KINEMATIC_FAMILIES = frozenset({"body_position", "body_orientation", "body_velocity", "half_plane",
                                 "self_collision", "ground_clearance", "contact_closure",
                                 "com_over_support"})
-GUESSES = ("straight_line", "kinematic")
-DEFAULT_GUESS = GUESSES[0]  # the earlier behaviour: out of the point hash (study.schema.LATER_OPTIONS)
 
 
 def kinematic_problem(problem):

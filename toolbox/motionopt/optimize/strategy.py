@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .continuation import Solves, continuation, friction_schedule, relinearize, relinearize_x
-from .guess import DEFAULT_GUESS
+from .options import DEFAULT_GUESS
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,20 +149,13 @@ def _again_from_x(problem, s_con, solves: Solves, x, extra: dict, failed):
 
 
 def dense_check(problem, out, s_con, disc: dict, tol: float, solves: Solves):
-    """The dense Pinocchio check of `out` (`verify.verify` at `dense_factor` times the constraint
-    grid), timed as the 'dense_check' phase and its worst violations announced."""
-    from ..core.phases import announce
-    from ..verify.verify import verify
+    """The verify stage (`verify.stage.verify_stage`) on `out`, at the study's `dense_factor`."""
+    from ..verify.options import DenseCheck
+    from ..verify.stage import verify_stage
 
-    factor = int(disc.get("dense_factor", 10))
-    n_dense = max(factor * (len(s_con) - 1) + 1, 2)
-    with solves.phases("dense_check", f"{n_dense} points ({factor}x the constraint grid) recomputed "
-                                      "with Pinocchio"):
-        ver = verify(problem, out.solution, dense_factor=factor, tol=tol,
-                     dyn_function=solves.cache.get("dyn"), extra_points=out.extra_points)
-    announce(solves.progress, "dense check", f"worst violation {ver.max_violation:.3g} "
-             f"({', '.join(f'{k} {v:.2g}' for k, v in ver.families.items() if v > 0) or 'none'})")
-    return ver
+    check = DenseCheck(int(disc.get("dense_factor", 10)), tol)
+    return verify_stage(problem, out, s_con, check, phases=solves.phases, progress=solves.progress,
+                        dyn_function=solves.cache.get("dyn"))
 
 
 def _announce_round(progress, number: int, new: dict, new_pairs: list, ver, tol: float) -> None:

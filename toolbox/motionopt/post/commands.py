@@ -52,8 +52,6 @@ def repost(folder, progress=None) -> dict:
     import json
     from pathlib import Path
 
-    import yaml
-
     from ..core.atomic import write_text_atomic
     from ..core.checksums import folder_checksums, verify_beside
     from ..core.errors import UserError
@@ -74,8 +72,9 @@ def repost(folder, progress=None) -> dict:
     with store.point_lock(digest) as got:
         if not got:
             raise UserError("a run is writing this point now; try again when it is done", source=str(folder))
-        config = yaml.safe_load((folder / "config.yaml").read_text(encoding="utf-8")) or {}
-        post_cfg = config.get("post") or {}
+        from ..study.point import saved_point_config
+
+        study = saved_point_config(folder)  # read once into the schema, as run_point does
         from ..problem.robot import saved_robot
         from ..motion.reference import Reference
 
@@ -84,14 +83,14 @@ def repost(folder, progress=None) -> dict:
         announce(progress, "post", f"{folder}: the robot of the point (from config.yaml and reference.npz)")
         # the robot the point was optimized for, from its files alone: no posture solve, no
         # problem built, no IPOPT after the optimizer
-        robot = saved_robot(config, ref.meta.get("object"))
+        robot = saved_robot(study.resolved_dict(), ref.meta.get("object"))
         from ..core.phases import Phases
         from .stage import post_stage
 
         fields: dict = {}
         with Phases(progress)("post", f"{folder}: checks against the robot's limits (between the "
                               "points, toppra, retiming, ruckig transitions from and to rest)"):
-            post_stage(robot, config, post_cfg, ref, folder, fields)
+            post_stage(robot, study.post, ref, folder, fields, motion=study.motion, robot_source=study.robot)
         fields = {k: fields.get(k) for k in POST_FIELDS}
         result = json.loads((folder / "result.json").read_text(encoding="utf-8"))
         result.update(fields)

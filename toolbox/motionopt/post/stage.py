@@ -7,24 +7,28 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..core.errors import StorageError, UserError
+from ..core.sections import section
 
 
-def post_stage(robot, config, post_cfg, ref, out_dir: Path, summary: dict) -> None:
-    """post.json and the summary's post fields (a UserError becomes `post_error`). `robot`: the
-    problem's (extra masses, carried object), the only thing of the problem the checks need, so
-    that `motionopt post` can rerun them from the point folder (problem.build.saved_robot)."""
+def post_stage(robot, post, ref, out_dir: Path, summary: dict, *, motion, robot_source: str) -> None:
+    """post.json and the summary's post fields (a UserError becomes `post_error`). `post`: the
+    schema's `Post` section; `motion`: its `Motion` (a payload makes the transition into the start
+    posture use the robot without it, loaded from `robot_source`, the study's `robot`). `robot`:
+    the problem's (extra masses, carried object), the only thing of the problem the checks need,
+    so that `motionopt post` can rerun them from the point folder (problem.robot.saved_robot)."""
+    section(post, "post")
+    section(motion, "motion")
     try:
         from . import post_process, write_post_report
 
-        options = dict(post_cfg.get("checks") or {})
-        if post_cfg.get("retime_factor"):
-            options["retime_factors"] = [float(post_cfg["retime_factor"])]
+        options = dict(post.checks)
+        if post.retime_factor:
+            options["retime_factors"] = [float(post.retime_factor)]
         unloaded = None  # the robot without the study's extra masses, for the transition into the start
-        motion = config.get("motion") or {}
-        if motion.get("extra_masses") or motion.get("object"):
+        if motion.extra_masses or motion.object:
             from ..model import load_robot
 
-            unloaded = load_robot(config["robot"])
+            unloaded = load_robot(robot_source)
         report = post_process(ref, robot, options, robot_without_payload=unloaded)
         write_post_report(out_dir / "post.json", report)
         summary["post_ok"] = bool(report.get("ok"))

@@ -336,15 +336,6 @@ class LogTail:
         return [ln for ln in chunk[:cut].decode("utf-8", "replace").splitlines() if ln.strip()]
 
 
-def _matches(value, text: str) -> bool:
-    if isinstance(value, bool):
-        return text.lower() == str(value).lower()
-    try:
-        return float(text) == float(value)
-    except (TypeError, ValueError):
-        return str(value) == text
-
-
 def _comparison_dashboard(study: Study, out: Path, stream) -> None:
     """With `dashboard.enabled`, the .rrd comparing the finished points, next to the results.
     A dashboard that cannot be written is a warning: it never loses the solved points."""
@@ -352,21 +343,11 @@ def _comparison_dashboard(study: Study, out: Path, stream) -> None:
         return
     stream = stream or sys.stderr
     try:
-        from ..dashboard.study import write_study_dashboard
+        from ..dashboard.stage import dashboard_stage
         from ..model import load_robot
 
         points = [(dict(p.overrides), out / p.hash) for p in study.points]
-        selectors, others = [], []
-        for item in study.config.dashboard.compare_with:
-            if "=" in item and not Path(item).exists():
-                key, value = item.split("=", 1)
-                selectors.append((key.strip(), value.strip()))
-            else:
-                others.append(({"run": Path(item).name}, Path(item)))
-        if selectors:  # keep the points whose swept values match every selector
-            points = [(o, f) for o, f in points
-                      if all(_matches(o.get(k), v) for k, v in selectors)]
-        path = write_study_dashboard(out, points + others, load_robot(study.config.robot))
+        path = dashboard_stage(out, points, load_robot(study.config.robot), study.config.dashboard)
         if path is not None:
             from ..core.paths import shown_path
 

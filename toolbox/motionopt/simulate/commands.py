@@ -65,14 +65,13 @@ def option_names(given: set, section: dict | None) -> dict:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    import yaml
-
+    from ..study.point import saved_point_config
     from .run import settings_from, simulate_result
+    from .stage import simulate_settings
 
     result = Path(args.result)
-    section = None
-    if (result / "config.yaml").is_file():
-        section = (yaml.safe_load((result / "config.yaml").read_text(encoding="utf-8")) or {}).get("simulate")
+    study = saved_point_config(result) if result.is_dir() else None  # read once into the schema
+    section = simulate_settings(study.simulate) if study is not None else None
     robustness = None
     if args.all_variants:
         robustness = list(VARIANTS)

@@ -6,31 +6,42 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..core.errors import StorageError, UserError
+from ..core.sections import section
 
 
-def with_plant(ref, robot, config: dict):
+def with_plant(ref, robot, study):
     """The reference with what a simulation plant needs in its meta (extra masses, body targets,
-    the plant section that exports carry: simulate.params). `robot`: the problem's."""
+    the plant section that exports carry: simulate.params). `robot`: the problem's; `study`: the
+    point's `StudyConfig` (its motion, friction and the targets of its terms)."""
     from .params import plant_section
     from .run import targets_from_config
 
-    motion = config.get("motion") or {}
-    ref = ref.with_meta(extra_masses=[dict(m) for m in motion.get("extra_masses") or []],
-                        targets=targets_from_config(config))
-    c_r = (config.get("friction") or {}).get("c_r")
+    section(study, "study")
+    ref = ref.with_meta(extra_masses=[m.model_dump(mode="json") for m in study.motion.extra_masses],
+                        targets=targets_from_config(study.resolved_dict()))
+    c_r = study.friction.c_r
     return ref.with_meta(plant=plant_section(robot, ref, {**ref.meta, "c_r": c_r or ref.meta.get("c_r")}))
 
 
-def simulate_stage(sim_cfg: dict, out_dir: Path, summary: dict, progress) -> None:
-    """The simulation stage on the point folder; its verdict into the summary (a UserError
-    becomes `simulate_error`)."""
+def simulate_stage(simulate, out_dir: Path, summary: dict, progress) -> None:
+    """The simulation stage on the point folder with `simulate` (the schema's `Simulate`
+    section); its verdict into the summary (a UserError becomes `simulate_error`)."""
     from ..core.phases import announce
     from .run import simulate_result, summary_of
 
+    settings = simulate_settings(simulate)
     try:
-        summary["simulate"] = summary_of(simulate_result(out_dir, sim_cfg, progress=progress))
+        summary["simulate"] = summary_of(simulate_result(out_dir, settings, progress=progress))
     except StorageError:
         raise  # a full disk: the point stays unfinished
     except UserError as exc:
         summary["simulate_error"] = str(exc)
         announce(progress, "simulate", f"failed: {exc}")
+
+
+def simulate_settings(simulate) -> dict:
+    """The `Simulate` section as the settings mapping of `simulate.run` (which the command line
+    fills from its options and programmatic callers give as plain data)."""
+    settings = section(simulate, "simulate").model_dump(mode="json")
+    del settings["enabled"]
+    return settings

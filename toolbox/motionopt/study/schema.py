@@ -23,7 +23,7 @@ from typing import Annotated, Optional
 
 from pydantic import AfterValidator, Field, model_validator
 
-from ..optimize.guess import DEFAULT_GUESS
+from ..optimize.options import DEFAULT_GUESS
 
 # re-exported: callers import the models and helpers from motionopt.study.schema
 from .identity import _plain, canonical_json, point_hash  # noqa: F401

@@ -1,7 +1,7 @@
 """The stage sections of the study schema: `solver`, `post`, `exports`, `dashboard`, `simulate`.
 
 Their choices and value rules are the stages' own, taken from the stages' light option modules
-(no casadi, MuJoCo or numpy graph code: `optimize.ipopt_options`, `optimize.hessians`, `export.FORMATS`,
+(no casadi, MuJoCo or numpy graph code: `optimize.options`, `export.options`,
 `post.options`, `simulate.choices`, `simulate.options`), so what a stage would refuse after the
 solve is refused when the study loads.
 """
@@ -13,10 +13,8 @@ from pydantic import AfterValidator, Field, model_validator
 
 # the choices of the enumerated fields come from the modules that use them (light ones: no casadi,
 # no MuJoCo), so a value added there is accepted here
-from ..export import FORMATS as EXPORT_FORMATS
-from ..optimize.guess import DEFAULT_GUESS, GUESSES
-from ..optimize.ipopt_options import LINEAR_SOLVERS
-from ..optimize.hessians import HESSIANS
+from ..export.options import FORMATS as EXPORT_FORMATS
+from ..optimize.options import DEFAULT_GUESS, GUESSES, HESSIANS, LINEAR_SOLVERS
 from ..simulate.choices import COLLISION_MODES, FRICTION_MODELS, GROUND_PRESETS, SOURCES
 from .values import (Bool, Fraction, FrozenDict, Int, Map, Model, Name, NonNegative, Positive, Scalar,
                      field_error)
@@ -26,7 +24,7 @@ from .values import (Bool, Fraction, FrozenDict, Int, Map, Model, Name, NonNegat
 
 def _ipopt_options(options):
     """Only the allow-listed IPOPT options (numbers, keywords: nothing naming a file or library)."""
-    from ..optimize.ipopt_options import check_option
+    from ..optimize.options import check_option
 
     for name, value in options.items():
         problem = check_option(name, value)

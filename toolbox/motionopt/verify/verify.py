@@ -18,6 +18,7 @@ import numpy as np
 from ..physics.numeric import close_chains, friction_torque, support_base_state, support_wrench
 from ..problem.build import MotionProblem
 from ..motion.solution import Solution
+from .options import DenseCheck
 
 
 class PointNumeric:
@@ -131,7 +132,7 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
     robot = problem.robot
     disc = problem.config["discretization"]
     n_con = int(disc["constraint_points"])
-    s_dense = np.linspace(0.0, 1.0, max(dense_factor * (n_con - 1) + 1, 2))
+    s_dense = DenseCheck(dense_factor, tol).grid(n_con)
     out = Verification(n_dense=len(s_dense))
     points = [PointNumeric(problem, sol, s * sol.T) for s in s_dense]
     terms = problem.terms

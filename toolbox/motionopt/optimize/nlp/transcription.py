@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 
 from ...problem.build import MotionProblem
-from ..hessians import HESSIANS
+from ..options import HESSIANS
 from .derivatives import Derivatives
 from .functions import FunctionFactory
 from .groups import _point_key, _tag, make_groups

@@ -1,7 +1,9 @@
-"""The comparison dashboard of a sweep: one case per finished point, written next to the results.
+"""The dashboard stage of a study: finished point folders (reference.npz, summary.json,
+simulated.npz) -> the sweep's comparison `.rrd`, one case per point, written next to the results.
 
 Studies with `dashboard.enabled` (kick_friction, friction_sweep) get `<study dir>/comparison.rrd`
-after their points finish; labels say what each point changed ("friction.enabled=false").
+after their points finish (`runs/runner.py` calls `dashboard_stage` with the study's `dashboard`
+section); labels say what each point changed ("friction.enabled=false").
 """
 
 from __future__ import annotations
@@ -9,7 +11,21 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..core.errors import UserError
+from ..core.sections import section
+from .options import compare_targets, matches
 from .series import load_case
+
+
+def dashboard_stage(study_dir: Path, points: list, robot, dashboard) -> Path | None:
+    """The comparison `.rrd` of a study's finished points, or None when `dashboard` (the schema's
+    `Dashboard` section) is off or no point has a reference. `points`: (overrides, folder) of
+    every point; `compare_with` selects among them and adds other folders."""
+    if not section(dashboard, "dashboard").enabled:
+        return None
+    selectors, others = compare_targets(dashboard.compare_with)
+    if selectors:  # keep the points whose swept values match every selector
+        points = [(o, f) for o, f in points if all(matches(o.get(k), v) for k, v in selectors)]
+    return write_study_dashboard(study_dir, list(points) + others, robot)
 
 
 def point_label(overrides: dict) -> str:

@@ -1,0 +1,50 @@
+"""A point's resolved config read once into the schema: what `pipeline.run_point` and the commands
+that rerun a stage from a point folder (`motionopt post`, `export`, `simulate`, `dashboard`) hand
+the stages, section by section (`Solver`, `Post`, `Exports`, `Simulate`, ...).
+
+Why here: the runner ships and hashes the plain resolved dict (point hashes stay what they are);
+each consumer validates it the same way, so a stage reads attributes whose defaults live in the
+schema alone, and a config.yaml edited by hand is refused in one line, not deep inside a stage.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..core.errors import UserError
+from .schema import StudyConfig
+
+
+def point_config(data, *, source: str | None = None) -> StudyConfig:
+    """The point's resolved config (a plain mapping, or already a `StudyConfig`) as a
+    `StudyConfig`; a UserError naming the first field the schema refuses."""
+    from pydantic import ValidationError
+
+    from ..core.errors import dotted_path
+    from .diagnostics import problem_from_error
+
+    if isinstance(data, StudyConfig):
+        return data
+    if not isinstance(data, dict):
+        raise UserError(f"got {type(data).__name__} (expected a point's resolved config: a mapping)",
+                        source=source)
+    try:
+        return StudyConfig.model_validate(data)
+    except ValidationError as exc:
+        path, message = problem_from_error(exc.errors(include_url=False)[0], StudyConfig, data)
+        raise UserError(message, source=source, field=dotted_path(tuple(path)) or None) from None
+
+
+def saved_point_config(folder: Path) -> StudyConfig | None:
+    """The config.yaml of a point folder as a `StudyConfig`, or None when the folder has none."""
+    path = Path(folder) / "config.yaml"
+    if not path.is_file():
+        return None
+    import yaml
+
+    text = path.read_text(encoding="utf-8")
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise UserError(f"unreadable YAML ({exc})", source=str(path)) from None
+    return point_config(data or {}, source=str(path))
