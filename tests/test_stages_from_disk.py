@@ -63,3 +63,48 @@ def test_post_export_simulate_dashboard_never_build_the_problem_or_call_ipopt(so
 
     assert main(["dashboard", str(point), "--save", str(tmp_path / "kick.rrd"), "--no-robot-3d"]) == 0
     assert (tmp_path / "kick.rrd").stat().st_size > 0
+
+
+def test_optimize_verify_dashboard_stages_run_from_a_point_folder(solved_point, tmp_path):
+    """The optimize, verify and dashboard stage entry points from what a point folder holds: its
+    config.yaml read into the schema once (study.point), the problem built from it, the optimize
+    stage from it (the point's iterations and criterion again, a new solution.npz written), the
+    verify stage on the saved solution (the summary's violation again), the dashboard stage on
+    the folder (.rrd)."""
+    import numpy as np
+
+    from motionopt.core.phases import Phases
+    from motionopt.dashboard.stage import dashboard_stage
+    from motionopt.model import load_robot
+    from motionopt.motion.solution import Solution
+    from motionopt.optimize.stage import optimize_stage
+    from motionopt.problem.build import build_problem
+    from motionopt.study.point import saved_point_config
+    from motionopt.study.schema import Dashboard
+    from motionopt.verify.options import DenseCheck
+    from motionopt.verify.stage import verify_stage
+
+    point = solved_point
+    study = saved_point_config(point)
+    summary = json.loads((point / "summary.json").read_text())
+    problem = build_problem(study.resolved_dict())
+    result = optimize_stage(problem, study.solver, tmp_path)
+    assert result.outcome.status == "converged"
+    assert (tmp_path / "solution.npz").is_file()
+    assert result.outcome.iterations == summary["iterations"]
+    assert result.outcome.criterion == pytest.approx(summary["criterion"], rel=1e-9)
+
+    class Saved:  # what the verify stage reads of a solve: its solution and refinement points
+        solution = Solution.load(point / "solution.npz")
+        extra_points = None
+
+    disc = study.discretization
+    s_con = np.linspace(0.0, 1.0, disc.constraint_points)
+    ver = verify_stage(problem, Saved, s_con, DenseCheck(disc.dense_factor, disc.refinement.tolerance),
+                       phases=Phases(None))
+    assert ver.n_dense == summary["dense_points"]
+    assert ver.max_violation == pytest.approx(summary["max_constraint_violation_dense"], rel=1e-6, abs=1e-9)
+
+    rrd = dashboard_stage(tmp_path, [({}, point)], load_robot(study.robot), Dashboard(enabled=True))
+    assert rrd == tmp_path / "comparison.rrd" and rrd.stat().st_size > 0
+    assert dashboard_stage(tmp_path, [({}, point)], None, study.dashboard) is None  # off in the study

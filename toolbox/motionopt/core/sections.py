@@ -11,7 +11,7 @@ from collections.abc import Mapping
 def section(value, name: str):
     """`value` itself when it is a schema section; TypeError for a mapping or None (a caller that
     skipped `study.point.point_config`)."""
-    if value is None or isinstance(value, Mapping) or not hasattr(value, "model_fields"):
+    if value is None or isinstance(value, Mapping) or not hasattr(type(value), "model_fields"):
         raise TypeError(f"the {name} section must be the study schema's model (validate the point's "
                         f"config once: motionopt.study.point.point_config), got {type(value).__name__}")
     return value
