@@ -192,8 +192,8 @@ def test_post_stage_runs_again_alone(mini_kick_run, tmp_path, monkeypatch):
     assert StudyStore(store_dir).inspect(point.name).finished
     assert _run(["status", str(store_dir)], cwd=tmp_path).returncode == 0
 
-    def failing(robot, config, post_cfg, ref, out_dir, summary):  # a check that now fails
-        real(robot, config, post_cfg, ref, out_dir, summary)
+    def failing(robot, post, ref, out_dir, summary, **sections):  # a check that now fails
+        real(robot, post, ref, out_dir, summary, **sections)
         summary.update(post_ok=False, post_failure="toppra: planted")
 
     real = stage.post_stage
