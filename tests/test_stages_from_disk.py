@@ -65,20 +65,36 @@ def test_post_export_simulate_dashboard_never_build_the_problem_or_call_ipopt(so
     assert (tmp_path / "kick.rrd").stat().st_size > 0
 
 
+OPTIMIZE_FROM_DISK = """
+import json, sys
+from pathlib import Path
+from motionopt.optimize.stage import optimize_stage
+from motionopt.problem.build import build_problem
+from motionopt.study.point import saved_point_config
+study = saved_point_config(Path(sys.argv[1]))
+out = optimize_stage(build_problem(study.resolved_dict()), study.solver, Path(sys.argv[2])).outcome
+print(json.dumps([out.status, out.iterations, out.criterion]))
+"""
+
+
 def test_optimize_verify_dashboard_stages_run_from_a_point_folder(solved_point, tmp_path):
     """The optimize, verify and dashboard stage entry points from what a point folder holds: its
     config.yaml read into the schema once (study.point), the problem built from it, the optimize
-    stage from it (the point's iterations and criterion again, a new solution.npz written), the
-    verify stage on the saved solution (the summary's violation again), the dashboard stage on
-    the folder (.rrd)."""
+    stage from it in a process with the point process's one-thread BLAS (the point's iterations
+    and criterion again, a new solution.npz written), the verify stage on the saved solution (the
+    summary's violation again), the dashboard stage on the folder (.rrd)."""
+    import os
+    import subprocess
+    import sys
+
     import numpy as np
 
     from motionopt.core.phases import Phases
     from motionopt.dashboard.stage import dashboard_stage
     from motionopt.model import load_robot
     from motionopt.motion.solution import Solution
-    from motionopt.optimize.stage import optimize_stage
     from motionopt.problem.build import build_problem
+    from motionopt.runs.executor import THREAD_VARS
     from motionopt.study.point import saved_point_config
     from motionopt.study.schema import Dashboard
     from motionopt.verify.options import DenseCheck
@@ -87,12 +103,16 @@ def test_optimize_verify_dashboard_stages_run_from_a_point_folder(solved_point, 
     point = solved_point
     study = saved_point_config(point)
     summary = json.loads((point / "summary.json").read_text())
+    env = {**os.environ, **{var: "1" for var in THREAD_VARS}}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "toolbox"), *filter(None, [env.get("PYTHONPATH")])])
+    proc = subprocess.run([sys.executable, "-c", OPTIMIZE_FROM_DISK, str(point), str(tmp_path)], env=env,
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    status, iterations, criterion = json.loads(proc.stdout.splitlines()[-1])
+    assert status == "converged" and (tmp_path / "solution.npz").is_file()
+    assert iterations == summary["iterations"]
+    assert criterion == pytest.approx(summary["criterion"], rel=1e-9)
     problem = build_problem(study.resolved_dict())
-    result = optimize_stage(problem, study.solver, tmp_path)
-    assert result.outcome.status == "converged"
-    assert (tmp_path / "solution.npz").is_file()
-    assert result.outcome.iterations == summary["iterations"]
-    assert result.outcome.criterion == pytest.approx(summary["criterion"], rel=1e-9)
 
     class Saved:  # what the verify stage reads of a solve: its solution and refinement points
         solution = Solution.load(point / "solution.npz")

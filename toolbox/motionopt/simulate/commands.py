@@ -56,22 +56,23 @@ def given_options(args: argparse.Namespace) -> set:
     return given
 
 
-def option_names(given: set, section: dict | None) -> dict:
+def option_names(given: set, section=None) -> dict:
     """How errors name each setting: its option when given on the command line or when no study
-    section sets it (the option is how to change it), else the study's field."""
+    section sets it (`section`: the names the study's section sets; the option is how to change
+    it), else the study's field."""
     return {key: option for key, option in OPTIONS.items() if key in given or key not in (section or {})}
 
 
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from ..study.point import saved_point_config
+    from ..study.point import saved_section
     from .run import settings_from, simulate_result
     from .stage import simulate_settings
 
     result = Path(args.result)
-    study = saved_point_config(result) if result.is_dir() else None  # read once into the schema
-    section = simulate_settings(study.simulate) if study is not None else None
+    simulate = saved_section(result, "simulate") if result.is_dir() else None  # into the schema
+    section = simulate_settings(simulate) if simulate is not None else None
     robustness = None
     if args.all_variants:
         robustness = list(VARIANTS)
@@ -85,7 +86,8 @@ def run(args: argparse.Namespace) -> int:
                              control_rate=args.control_rate, robustness=robustness,
                              stabilizer=None if args.stabilizer is None else args.stabilizer == "on")
     report = simulate_result(result, settings, out_dir=args.out, fmu=args.fmu,
-                             names=option_names(given, section), given=given)
+                             names=option_names(given, simulate.model_fields_set if simulate else None),
+                             given=given)
     out = Path(args.out) if args.out else (result if result.is_dir() else result.parent)
     nominal = report["nominal"]
     print(f"{report['verdict']}: {'passed' if report['passed'] else 'failed'}"

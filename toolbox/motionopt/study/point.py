@@ -37,14 +37,40 @@ def point_config(data, *, source: str | None = None) -> StudyConfig:
 
 def saved_point_config(folder: Path) -> StudyConfig | None:
     """The config.yaml of a point folder as a `StudyConfig`, or None when the folder has none."""
+    data = _saved(folder)
+    return None if data is None else point_config(data, source=str(Path(folder) / "config.yaml"))
+
+
+def saved_section(folder: Path, name: str):
+    """One section of a folder's config.yaml (`simulate`, ...) as its schema model, or None when
+    the folder has no config.yaml. For the stages that also read folders a study did not write
+    whole (`motionopt simulate` on a run folder with a hand-written config.yaml)."""
+    from pydantic import ValidationError
+
+    from ..core.errors import dotted_path
+    from .diagnostics import problem_from_error
+
+    data = _saved(folder)
+    if data is None:
+        return None
+    model = StudyConfig.model_fields[name].annotation
+    raw = data.get(name) if isinstance(data, dict) else None
+    try:
+        return model.model_validate(raw if raw is not None else {})
+    except ValidationError as exc:
+        path, message = problem_from_error(exc.errors(include_url=False)[0], model, raw)
+        raise UserError(message, source=str(Path(folder) / "config.yaml"),
+                        field=dotted_path((name, *path))) from None
+
+
+def _saved(folder: Path):
+    """The plain data of a folder's config.yaml, or None when it has none."""
     path = Path(folder) / "config.yaml"
     if not path.is_file():
         return None
     import yaml
 
-    text = path.read_text(encoding="utf-8")
     try:
-        data = yaml.safe_load(text)
+        return yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     except yaml.YAMLError as exc:
         raise UserError(f"unreadable YAML ({exc})", source=str(path)) from None
-    return point_config(data or {}, source=str(path))
