@@ -124,6 +124,7 @@ def _summary(result, geometry: dict, notes: list, posture_summaries: dict, warm_
         "object": geometry.get("object"),
         "notes": notes,
         "rest_contacts": ver.rest,
+        **({"contact_phases": ver.phases} if ver.phases else {}),  # a contact sequence (verify.phases)
     }
     return summary
 
@@ -131,7 +132,8 @@ def _summary(result, geometry: dict, notes: list, posture_summaries: dict, warm_
 def _describe_build(config: dict) -> str:
     """The 'build' phase's announcement: what is being built, with its sizes."""
     disc, motion = config.get("discretization") or {}, config.get("motion") or {}
-    contacts = ", ".join(motion.get("contacts") or []) or "no contact"
+    contacts = (" -> ".join("+".join(p["contacts"]) for p in motion["phases"]) if motion.get("phases")
+                else ", ".join(motion.get("contacts") or []) or "no contact")
     return (f"the optimization problem of robot {config.get('robot')} on {contacts}: "
             f"{disc.get('coefficients')} spline coefficients per joint, "
             f"{disc.get('integration_points')} integration and {disc.get('constraint_points')} "

@@ -57,6 +57,13 @@ class Block:
     aux_ub: np.ndarray | None = None
     aux_init: Callable | None = None
     aux_names: tuple = ()  # per-point variable names (keys that survive added pairs), else indices
+    # per-point blocks: the closed s intervals where the rows hold (None: everywhere), e.g. a
+    # contact's rows in its stance phases only (problem/phases.py)
+    window: tuple[tuple[float, float], ...] | None = None
+
+    def holds_at(self, s: float) -> bool:
+        """Whether a per-point block's rows hold at s (its `window`)."""
+        return self.window is None or any(lo - 1e-9 <= s <= hi + 1e-9 for lo, hi in self.window)
 
 
 def fine_grid(n_con: int, factor: int) -> tuple:

@@ -22,7 +22,7 @@ import dataclasses
 
 # families whose rows need no torques or wrenches: the pre-solve keeps them
 KINEMATIC_FAMILIES = frozenset({"body_position", "body_orientation", "body_velocity", "half_plane",
-                                "self_collision", "ground_clearance", "contact_closure",
+                                "self_collision", "ground_clearance", "contact_closure", "contact_switch",
                                 "com_over_support"})
 GUESSES = ("straight_line", "kinematic")
 DEFAULT_GUESS = GUESSES[0]  # the earlier behaviour: out of the point hash (study.schema.LATER_OPTIONS)

@@ -25,6 +25,8 @@ def sample_reference(problem, sol, rate: float, meta: dict | None = None):
             "friction": setup.friction, "c_r": setup.c_r if setup.friction else None, **(meta or {})}
     if problem.object is not None:
         info["object"] = problem.object
+    if setup.phases is not None:  # a contact sequence: its phases and switch instants [s]
+        info["contact_phases"] = setup.phases.describe(sol.T)
     return reference_from_joint_motion(problem.robot, t, q, qd, qdd, support=setup.support,
                                        support_placement=setup.support_placement,
                                        other_wrenches=others, friction=setup.friction,

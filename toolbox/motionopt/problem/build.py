@@ -22,6 +22,7 @@ from .carried import _carried_object, _check_final_grasp
 from .closures import _closed_arms, _closed_legs
 from .context import _Context
 from .layout import Layout, build_layout
+from .phases import contact_phases, phase_placements, time_bounds, wrench_zero
 from .postures import (_check_end_postures, _final_posture, _initial_posture, _joint_lookup,
                        _motion_contacts)
 from .robot import _robot_with_masses, saved_robot  # noqa: F401 (saved_robot: named here by its callers)
@@ -62,11 +63,13 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     contacts = _motion_contacts(robot, motion)
     joint_of = _joint_lookup(robot)
     q_init, placements = _initial_posture(robot, motion, contacts, joint_of)
+    phases = contact_phases(motion)  # None: one set of supports (motion.contacts)
+    placements = phase_placements(robot, phases, placements)
     final_spec = motion.get("final_posture", "initial")
     q_final = _final_posture(robot, final_spec, contacts, placements, q_init, joint_of)
     fixed = _fixed_joints(robot, motion, q_init, joint_of)
     setup, object_meta = _motion_setup(config, robot, contacts, placements, fixed, q_init, q_final,
-                                       final_spec)
+                                       final_spec, phases)
     robot = setup.robot  # the robot carrying the study's object, if any
 
     spline = BSpline(int(disc.get("degree", 3)), int(disc["coefficients"]))
@@ -77,7 +80,7 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     terms = _terms(config, ctx)
     lo, hi = ctx.joint_bounds
     _check_end_postures(robot, q_init, q_final, final_spec, lo, hi)
-    bounds = tuple(float(b) for b in motion.get("duration_bounds") or (0.1, 10.0))  # null: fixed time
+    bounds = tuple(float(b) for b in time_bounds(motion) or (0.1, 10.0))  # null: fixed time
     return MotionProblem(config=config, setup=setup, spline=spline, wrench_spline=wrench_spline,
                          layout=layout, terms=terms, initial_q=q_init, final_q=q_final,
                          duration=float(motion["duration"]), free_time=layout.free_time,
@@ -94,12 +97,14 @@ def _fixed_joints(robot: RobotModel, motion: dict, q_init, joint_of) -> dict:
 
 
 def _motion_setup(config: dict, robot: RobotModel, contacts: list, placements: dict, fixed: dict,
-                  q_init, q_final, final_spec) -> tuple:
-    """(MotionSetup, the carried object's description or None): the closing legs, the robot
-    carrying the study's object, the closing arms, friction and the wrench scale."""
+                  q_init, q_final, final_spec, phases=None) -> tuple:
+    """(MotionSetup, the carried object's description or None): the closing legs (never those of
+    phased contacts: their joints stay splines), the robot carrying the study's object, the
+    closing arms, friction and the wrench scale."""
     motion = config["motion"]
     extra = tuple(contacts[1:] if robot.floating_base else contacts)
-    closed_legs = _closed_legs(robot, contacts[0] if contacts else None, extra,
+    closable = tuple(c for c in extra if phases is None or c not in phases.phased)
+    closed_legs = _closed_legs(robot, contacts[0] if contacts else None, closable,
                                motion.get("closure", "auto"), fixed)
     object_meta = None
     if motion.get("object"):
@@ -113,7 +118,7 @@ def _motion_setup(config: dict, robot: RobotModel, contacts: list, placements: d
                         support_placement=placements.get(contacts[0]) if contacts else None,
                         contact_placements=placements, friction=bool(friction.get("enabled", True)),
                         c_r=float(friction.get("c_r", 100.0)),
-                        wrench_scale=float(robot.total_mass * 9.81))
+                        wrench_scale=float(robot.total_mass * 9.81), phases=phases)
     return setup, object_meta
 
 
@@ -135,6 +140,7 @@ def _motion_layout(motion: dict, setup: MotionSetup, spline: BSpline, wrench_spl
         rest_order=int(motion.get("rest_order", 2)),
         wrench_scale=setup.wrench_scale,
         driven={d: float(q_init[robot.q_index[d]]) for d in setup.driven_dofs},
+        wrench_zero=wrench_zero(setup, spline.degree, wrench_spline.n if wrench_spline else 0),
     )
 
 

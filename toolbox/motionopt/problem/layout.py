@@ -5,12 +5,15 @@ Joint coefficients C (n_coef, n_joints) are tied or fixed where the study says s
 derivatives vanish: 1 = zero velocity, 2 = zero velocity and acceleration), a given
 initial or final posture (constants), a final posture equal to the initial one (tied), joints held
 fixed (all constants). What remains free, plus the wrench coefficients of the extra contacts and the
-final time when free, is the NLP vector x. Every per-point quantity is then linear in x.
+final time when free, is the NLP vector x. Every per-point quantity is then linear in x. A contact
+active in some phases only (problem/phases.py) has the wrench coefficients whose basis lies outside
+its stance fixed to zero: they are not in x (`wrench_zero`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -30,10 +33,32 @@ class Layout:
     free_time: bool
     var_names: tuple[str, ...]
     wrench_scale: float = 1.0  # N per unit of a wrench variable
+    # per wrench contact: the coefficients fixed at zero (outside its stance phases), not in x
+    wrench_zero: tuple[tuple[int, ...], ...] = ()
+
+    def wrench_free(self, k: int) -> tuple[int, ...]:
+        """The coefficients of wrench contact k that are variables."""
+        zero = set(self.wrench_zero[k]) if self.wrench_zero else set()
+        return tuple(i for i in range(self.n_wrench_coef) if i not in zero)
+
+    @cached_property
+    def _wrench_index(self) -> np.ndarray:
+        """(contacts, n_wrench_coef, 6) x index of each wrench coefficient component (-1: zero)."""
+        out = np.full((len(self.wrench_contacts), self.n_wrench_coef, 6), -1, int)
+        start = self.n_joint_vars
+        for k in range(len(self.wrench_contacts)):
+            for i in self.wrench_free(k):
+                out[k, i] = start + np.arange(6)
+                start += 6
+        return out
+
+    def wrench_index(self, k: int, i: int, comp: int) -> int:
+        """x index of component `comp` of coefficient i of wrench contact k, -1 if fixed at zero."""
+        return int(self._wrench_index[k, i, comp])
 
     @property
     def n_wrench_vars(self) -> int:
-        return 6 * self.n_wrench_coef * len(self.wrench_contacts)
+        return 6 * sum(len(self.wrench_free(k)) for k in range(len(self.wrench_contacts)))
 
     @property
     def n_x(self) -> int:
@@ -44,8 +69,9 @@ class Layout:
         return self.n_x - 1 if self.free_time else None
 
     def wrench_slice(self, k: int) -> slice:
-        start = self.n_joint_vars + 6 * self.n_wrench_coef * k
-        return slice(start, start + 6 * self.n_wrench_coef)
+        """x entries of wrench contact k: its free coefficients, 6 components each."""
+        start = self.n_joint_vars + 6 * sum(len(self.wrench_free(m)) for m in range(k))
+        return slice(start, start + 6 * len(self.wrench_free(k)))
 
     def joint_coefficients(self, x: np.ndarray) -> np.ndarray:
         """(n_coef, n_joints) numeric coefficients from x."""
@@ -53,8 +79,12 @@ class Layout:
 
     def wrench_coefficients(self, x: np.ndarray) -> dict[str, np.ndarray]:
         """contact -> (n_wrench_coef, 6) numeric coefficients from x."""
-        return {c: self.wrench_scale * x[self.wrench_slice(k)].reshape(self.n_wrench_coef, 6)
-                for k, c in enumerate(self.wrench_contacts)}
+        out = {}
+        for k, c in enumerate(self.wrench_contacts):
+            W = np.zeros((self.n_wrench_coef, 6))
+            W[list(self.wrench_free(k))] = x[self.wrench_slice(k)].reshape(-1, 6)
+            out[c] = self.wrench_scale * W
+        return out
 
     def x_from(self, C: np.ndarray, wrenches: dict[str, np.ndarray] | None = None,
                T: float | None = None) -> np.ndarray:
@@ -65,7 +95,8 @@ class Layout:
         x[: self.n_joint_vars] = (self.P.T @ rhs) / np.maximum(counts, 1)
         for k, c in enumerate(self.wrench_contacts):
             if wrenches and c in wrenches:
-                x[self.wrench_slice(k)] = np.asarray(wrenches[c]).reshape(-1) / self.wrench_scale
+                W = np.asarray(wrenches[c]).reshape(self.n_wrench_coef, 6)[list(self.wrench_free(k))]
+                x[self.wrench_slice(k)] = W.reshape(-1) / self.wrench_scale
         if self.free_time:
             x[-1] = T
         return x
@@ -87,6 +118,7 @@ def build_layout(
     rest_order: int = 2,
     wrench_scale: float = 1.0,
     driven: dict[int, float] | None = None,
+    wrench_zero: tuple[tuple[int, ...], ...] = (),
 ) -> Layout:
     """Tie and fix coefficients.
 
@@ -95,6 +127,7 @@ def build_layout(
     fixed: joint index -> value held for the whole motion.
     driven: joint index -> placeholder value: joints computed from the others (a leg closing a
     contact), so no coefficient of theirs is a variable and no posture or rest tie applies.
+    wrench_zero: per wrench contact, the coefficients fixed at zero (outside its stance).
     """
     driven = dict(driven or {})
     n_j = len(joint_names)
@@ -105,14 +138,16 @@ def build_layout(
     _fix_values(ties, idx, n_coef, n_j, initial, final, fixed, driven)
     reps, P, c0 = ties.projection()
     names = [f"c[{r // n_j}]:{joint_names[r % n_j]}" for r in reps]
-    for c in wrench_contacts:
-        names += [f"w[{i}]:{c}:{comp}" for i in range(n_wrench_coef)
+    for k, c in enumerate(wrench_contacts):
+        zero = set(wrench_zero[k]) if wrench_zero else set()
+        names += [f"w[{i}]:{c}:{comp}" for i in range(n_wrench_coef) if i not in zero
                   for comp in ("fx", "fy", "fz", "mx", "my", "mz")]
     if free_time:
         names.append("T")
     return Layout(n_coef=n_coef, n_joints=n_j, P=P, c0=c0, n_joint_vars=len(reps),
                   wrench_contacts=tuple(wrench_contacts), n_wrench_coef=n_wrench_coef,
-                  free_time=free_time, var_names=tuple(names), wrench_scale=float(wrench_scale))
+                  free_time=free_time, var_names=tuple(names), wrench_scale=float(wrench_scale),
+                  wrench_zero=tuple(tuple(int(i) for i in z) for z in wrench_zero))
 
 
 class _Ties:

@@ -59,12 +59,16 @@ def _level(placement, z_surf: float):
 
 
 def _motion_contacts(robot: RobotModel, motion: dict) -> list:
-    """motion.contacts, each a contact of the robot, listed once; at least one for a floating base."""
-    contacts = list(motion.get("contacts") or [])
+    """motion.contacts (or the support then the phased contacts of motion.phases), each a contact
+    of the robot, listed once; at least one for a floating base."""
+    from .phases import motion_contact_list
+
+    contacts = motion_contact_list(motion)
     for k, c in enumerate(contacts):
         if c not in robot.contacts:
             extra = did_you_mean(str(c), list(robot.contacts))
-            raise FieldError(("motion", "contacts", k), f"robot '{robot.name}' has no contact '{c}'{extra}")
+            field = ("motion", "contacts", k) if not motion.get("phases") else ("motion", "phases")
+            raise FieldError(field, f"robot '{robot.name}' has no contact '{c}'{extra}")
     if robot.floating_base and not contacts:
         raise FieldError(("motion", "contacts"), "a floating-base robot needs at least one contact")
     if len(set(contacts)) != len(contacts):

@@ -34,6 +34,7 @@ class MotionSetup:
     closed_legs: tuple = ()    # (contact, dynamics.leg_ik.LegChain): extra contacts closed by leg IK
     closed_arms: tuple = ()    # (grasp name, dynamics.arm_ik.ArmChain, guess dof): second hands
     #                            on a carried object, their arm computed from the first hand
+    phases: object = None      # problem.phases.ContactPhases of a contact sequence, else None
 
     @property
     def driven_dofs(self) -> tuple[int, ...]:
@@ -57,6 +58,16 @@ class MotionSetup:
     @property
     def contacts(self) -> tuple[str, ...]:
         return ((self.support,) if self.support else ()) + self.extra_contacts
+
+    @property
+    def phased_contacts(self) -> tuple[str, ...]:
+        """Extra contacts active in some phases only (held by closure equalities there)."""
+        return self.phases.phased if self.phases is not None else ()
+
+    @property
+    def always_contacts(self) -> tuple[str, ...]:
+        """The contacts on the ground for the whole motion."""
+        return tuple(c for c in self.contacts if c not in self.phased_contacts)
 
 
 def world_placements(robot: RobotModel, posture_q: np.ndarray, contacts: tuple[str, ...]):

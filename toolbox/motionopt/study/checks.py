@@ -70,13 +70,16 @@ class _NameCheck:
     def motion(self, m):
         """`motion:`: contacts, the initial and final postures, fixed joints, masses, the object."""
         robot, contacts, out = self.robot, self.contacts, self.out
-        if robot.floating_base and not m.contacts:
+        if robot.floating_base and not m.all_contacts:
             out.append((("motion", "contacts"), f"robot '{robot.name}' has a floating base: expected at least "
                         f"one contact fixed to the ground (one of: {', '.join(contacts) or 'none defined'})"))
-        for i, c in enumerate(m.contacts):
+        named = [(("motion", "contacts", i), c) for i, c in enumerate(m.contacts)]
+        named += [(("motion", "phases", k, "contacts", i), c) for k, p in enumerate(m.phases or ())
+                  for i, c in enumerate(p.contacts)]
+        for path, c in named:
             if c not in contacts:
                 extra = suggest(c, contacts) if contacts else " (this robot defines no contacts)"
-                out.append((("motion", "contacts", i), f"unknown contact '{c}' for robot '{robot.name}'{extra}"))
+                out.append((path, f"unknown contact '{c}' for robot '{robot.name}'{extra}"))
         for key in ("initial_posture", "final_posture"):
             self.posture_ref(key, getattr(m, key))
         for name in m.fixed_joints:

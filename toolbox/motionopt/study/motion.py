@@ -9,6 +9,7 @@ from typing import Annotated, Literal, Optional
 
 from pydantic import AfterValidator, Field, field_validator, model_validator
 
+from .phases import Phase, phases_problem
 from .values import (Bool, FixedValue, FrozenDict, Int, Map, Model, Name, NonNegative, Positive, PostureRef,
                      Vec3, _contacts_once, field_error)
 
@@ -102,10 +103,28 @@ class Motion(Model):
     # form from the base (exact everywhere, no equality rows), "equality" adds closure equalities
     # at the constraint points, "auto" uses ik where the leg's geometry allows it
     closure: Literal["auto", "ik", "equality"] = "auto"
+    # a contact sequence instead of `contacts` (study.phases): left out of the point hash when
+    # unset (schema.LATER_OPTIONS), so single-phase studies keep their identity
+    phases: Optional[tuple[Phase, ...]] = None
+
+    @property
+    def all_contacts(self) -> tuple:
+        """Every contact of the motion: `contacts`, or those of any phase (first appearance)."""
+        if not self.phases:
+            return self.contacts
+        return tuple(dict.fromkeys(c for p in self.phases for c in p.contacts))
+
+    @property
+    def always_contacts(self) -> tuple:
+        """The contacts on the ground throughout: `contacts`, or those of every phase."""
+        if not self.phases:
+            return self.contacts
+        return tuple(c for c in self.phases[0].contacts if all(c in p.contacts for p in self.phases))
 
     @model_validator(mode="after")
     def _check(self):
         _contacts_once(self.contacts)
+        phases_problem(self)
         if self.duration_bounds is not None:
             lo, hi = self.duration_bounds
             if lo >= hi:

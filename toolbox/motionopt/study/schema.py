@@ -27,6 +27,7 @@ from ..optimize.guess import DEFAULT_GUESS
 
 # re-exported: callers import the models and helpers from motionopt.study.schema
 from .identity import _plain, canonical_json, point_hash  # noqa: F401
+from .phases import Phase, phase_config_problems  # noqa: F401
 from .motion import (OBJECT_MAX_INERTIA, OBJECT_MAX_MASS, OBJECT_MAX_POSITION, OBJECT_MAX_SIZE,  # noqa: F401
                      CarriedObject, Discretization, ExtraMass, Friction, Motion, ObjectCoordinate, ObjectMass,
                      ObjectMoment, ObjectSide, PostureTarget, Refinement, SolvedPosture)
@@ -64,7 +65,7 @@ def _folder_name(v: str) -> str:
 # their default they stay out of the resolved config, and so out of the point hash (every stored
 # point keeps its identity); set to anything else they are in it. The stages read them with
 # that default.
-LATER_OPTIONS = {("solver", "guess"): DEFAULT_GUESS}
+LATER_OPTIONS = {("solver", "guess"): DEFAULT_GUESS, ("motion", "phases"): None}
 
 
 class StudyConfig(Model):
@@ -105,19 +106,21 @@ class StudyConfig(Model):
             if term.type == "time" and not self.motion.free_time:
                 raise field_error(("criteria", i, "type"), "a time criterion needs a free final time "
                                   "(expected motion.free_time: true)")
+        phase_config_problems(self)
+        contacts = self.motion.all_contacts  # motion.contacts, or those of its phases
         for i, term in enumerate(self.constraints):
             if term.type == "contact_stability":
-                if not self.motion.contacts:
+                if not contacts:
                     raise field_error(("constraints", i, "type"), "contact_stability without "
                                       "contacts (expected motion.contacts to list at least one)")
                 for j, c in enumerate(term.contacts or ()):
-                    if c not in self.motion.contacts:
+                    if c not in contacts:
                         raise field_error(("constraints", i, "contacts", j), f"contact '{c}' is not "
                                           f"in motion.contacts (expected one of: "
-                                          f"{', '.join(self.motion.contacts)})")
+                                          f"{', '.join(contacts)})")
             if term.type == "ground_clearance":
                 for j, c in enumerate(term.contacts or ()):
-                    if c in self.motion.contacts:
+                    if c in self.motion.always_contacts:
                         raise field_error(("constraints", i, "contacts", j), f"contact '{c}' is in "
                                           "motion.contacts (on the ground throughout): "
                                           "ground_clearance is for the contacts that swing")

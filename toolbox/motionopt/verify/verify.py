@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..physics.numeric import close_chains, friction_torque, support_base_state, support_wrench
+from .phases import phase_report
 from ..problem.build import MotionProblem
 from ..motion.solution import Solution
 
@@ -110,6 +111,7 @@ class Verification:
     too_close_pairs: list = field(default_factory=list)  # collision pairs below their margin
     stale_linearization: bool = False  # a linearized term is violated at its own points
     min_self_distance: dict = field(default_factory=dict)  # distance [m], pair, s on the dense grid
+    phases: dict = field(default_factory=dict)  # a contact sequence, phase by phase (verify.phases)
 
     @property
     def max_violation(self) -> float:
@@ -160,19 +162,22 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
             continue
         if b.at:
             pts = [(PointNumeric(problem, sol, a * sol.T), a) for a in b.at]
-        else:
-            pts = list(zip(points, s_dense))
+        else:  # a block with a window (contact phases) holds at its points only
+            pts = [(pt, s) for pt, s in zip(points, s_dense) if b.holds_at(float(s))]
         vals = []
         for pt, s in pts:
             value = b.expr(pt, b.params(float(s))) if b.n_params else b.expr(pt)
             g = np.array(_numeric(value)).ravel()
             vals.append((_violation(g, b.lb, b.ub, b.limit).max() if g.size else 0.0, s))
         _record(out, b.family, vals, tol, b.name)
-    # contact drift of extra contacts (metres; closure equality is a family too)
+    # contact drift of extra contacts (metres; closure equality is a family too), in their stance
+    phases = problem.setup.phases
     for c in problem.setup.extra_contacts:
         fid = robot.contacts[c].frame_id
         M0 = problem.setup.contact_placements[c]
         for pt, s in zip(points, s_dense):
+            if phases is not None and not phases.active(c, float(s)):
+                continue
             R, p = pt.frame_placement(fid)
             drift = float(np.linalg.norm(p - M0.translation))
             turn = float(np.linalg.norm(pin.log3(M0.rotation.T @ R)))
@@ -180,6 +185,7 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
                 out.contact_drift, out.contact_drift_at = drift, float(s)
             out.contact_drift_rotation = max(out.contact_drift_rotation, turn)
     out.rest = rest_state(problem, sol)
+    out.phases = phase_report(problem, sol, points, s_dense, lambda s: PointNumeric(problem, sol, s * sol.T))
     # the hands holding a carried object keep their relative placement (the grasp closure)
     for name in problem.setup.grasps:
         grasp = robot.grasps[name]

@@ -35,6 +35,7 @@ class Group:
     separate: bool = False
     n_g: int = 0
     rows: list = field(default_factory=list)
+    off: tuple = ()  # names of the per-point blocks left out here: outside their `Block.window`
 
     @property
     def signature(self) -> tuple:
@@ -43,7 +44,8 @@ class Group:
         keys = tuple(b.key for b in self.blocks if b.key)
         if self.separate:
             return ("separate", self.blocks[0].name, keys)
-        return (self.con, self.instant, self.extra) + ((keys,) if keys else ())
+        off = (("off",) + self.off,) if self.off else ()
+        return (self.con, self.instant, self.extra) + ((keys,) if keys else ()) + off
 
     @property
     def n_params(self) -> int:
@@ -121,24 +123,28 @@ def make_groups(problem: MotionProblem, s_int: np.ndarray, s_con: np.ndarray,
     separate = {b.name: b for b in terms.blocks if b.separate}
     by_sig: dict = {}
     own: dict = {name: [] for name in separate}  # separate block -> its points
+    windowed = [b for b in terms.blocks if b.at is None and not b.separate and b.window is not None]
     for p in sorted(points.values(), key=lambda p: p["s"]):
         for name in separate:
-            if p["con"] or name in p["extra"]:
+            if (p["con"] or name in p["extra"]) and separate[name].holds_at(p["s"]):
                 own[name].append(p["s"])
-        extra = () if p["con"] else tuple(sorted(set(p["extra"]) - set(separate)))
+        off = tuple(b.name for b in windowed if (p["con"] or b.name in p["extra"])
+                    and not b.holds_at(p["s"]))
+        extra = () if p["con"] else tuple(sorted(set(p["extra"]) - set(separate) - set(off)))
         if not (p["con"] or extra or p["inst"] is not None or p["w"]):
             continue  # a refinement point of separate blocks only
-        sig = (p["con"], None if p["inst"] is None else key(p["inst"]), extra)
+        sig = (p["con"], None if p["inst"] is None else key(p["inst"]), extra,
+               off if p["con"] else ())
         by_sig.setdefault(sig, []).append(p)
     groups = []
-    for (con, inst, extra), pts in by_sig.items():
-        blocks = [b for b in terms.blocks if not b.separate and (
+    for (con, inst, extra, off), pts in by_sig.items():
+        blocks = [b for b in terms.blocks if not b.separate and b.name not in off and (
                   (b.at is None and (con or b.name in extra))
                   or (inst is not None and b.at and any(abs(a - inst) < _KEY for a in b.at)))]
         endpoints = [e for e in terms.endpoints if inst is not None and abs(e.s - inst) < _KEY]
         groups.append(_with_rows(Group(s=np.array([p["s"] for p in pts]),
                                        w=np.array([p["w"] for p in pts]), con=con, instant=inst,
-                                       blocks=blocks, endpoints=endpoints, extra=extra)))
+                                       blocks=blocks, endpoints=endpoints, extra=extra, off=off)))
     for name, pts in own.items():
         if pts:
             groups.append(_with_rows(Group(s=np.array(pts), w=np.zeros(len(pts)), con=False,
@@ -189,6 +195,8 @@ def _tag(group: Group) -> str:
     at = "" if group.instant is None else "_at_" + f"{group.instant:.9f}".rstrip("0").rstrip(".").replace(".", "_")
     # refinement points of some blocks: a digest of their names (term names need not be C names)
     ref = "_ref_" + content_hash(*group.extra, length=10) if group.extra else ""
-    keys = group.signature[3:]
-    blocks = "_k_" + content_hash(*map(str, keys), length=10) if keys else ""
-    return ("con" if group.con else "int") + at + ref + blocks
+    keys = tuple(b.key for b in group.blocks if b.key)
+    blocks = "_k_" + content_hash(str(keys), length=10) if keys else ""
+    # blocks left out outside their windows (contact phases): a digest of their names
+    off = "_off_" + content_hash(*group.off, length=10) if group.off else ""
+    return ("con" if group.con else "int") + at + ref + blocks + off

@@ -122,12 +122,13 @@ class PointMaps:
                     vals.extend(bik * block[r, c])
                     b[base + d * n: base + (d + 1) * n] += bik * lay.c0[i * n:(i + 1) * n]
             for m in range(len(lay.wrench_contacts)):
-                sl = lay.wrench_slice(m)
                 for i in np.flatnonzero(Bw[k]):
                     for comp in range(6):
-                        rows.append(base + 3 * n + 6 * m + comp)
-                        cols.append(sl.start + 6 * i + comp)
-                        vals.append(Bw[k, i])
+                        col = lay.wrench_index(m, i, comp)
+                        if col >= 0:  # -1: a coefficient fixed at zero (outside the stance)
+                            rows.append(base + 3 * n + 6 * m + comp)
+                            cols.append(col)
+                            vals.append(Bw[k, i])
             if lay.free_time:
                 rows.append(base + n_z - 1)
                 cols.append(lay.time_index)
@@ -177,10 +178,9 @@ class PointMaps:
                 if cols.size:
                     out[i * n + j] = cols[0]
         for m in range(len(lay.wrench_contacts)):
-            sl = lay.wrench_slice(m)
             for i in range(nb):
                 for comp in range(6):
-                    out[nb * n + m * 6 * nb + 6 * i + comp] = sl.start + 6 * (start + i) + comp
+                    out[nb * n + m * 6 * nb + 6 * i + comp] = lay.wrench_index(m, start + i, comp)
         if lay.free_time:
             out[-1] = lay.time_index
         return out

@@ -10,6 +10,7 @@ from ...core.errors import FieldError
 from ...model.robot import Sole
 from ...motion.rows import _fine_points, placement_instants
 from .base import INF, Block, _name, constraint
+from .switches import swing_of
 
 
 @constraint("self_collision")
@@ -63,7 +64,7 @@ def _ground_clearance(spec, ctx, path, terms):
     robot, setup = ctx.robot, ctx.setup
     names = spec.get("contacts")
     if names is None:
-        names = [c for c in robot.contacts if c not in setup.contacts] if robot.floating_base else []
+        names = [c for c in robot.contacts if c not in setup.always_contacts] if robot.floating_base else []
     if not names:
         terms.notes.append(f"{_name(spec)}: no contact of the robot swings in this motion")
         return
@@ -75,16 +76,20 @@ def _ground_clearance(spec, ctx, path, terms):
 
             raise FieldError(path + ("contacts", k), f"robot '{robot.name}' has no contact '{cname}'"
                              + did_you_mean(str(cname), list(robot.contacts)))
-        if cname in setup.contacts:
+        if cname in setup.always_contacts:
             raise FieldError(path + ("contacts", k), f"'{cname}' is a contact of this motion (on the "
                              "ground throughout): ground_clearance is for swinging contacts")
         contact = robot.contacts[cname]
         fid = contact.frame_id
         corners = contact.sole.corners()
-        heights = [ctx.reference_frame_placement(fid, w).act(c)[2] for w in ("initial", "final")
-                   for c in corners]
-        placed = placement_instants(ctx.config, contact.frame, min(heights[:4]) < 1e-3,
-                                    min(heights[4:]) < 1e-3)
+        swing = swing_of(setup, cname)  # a phased contact: rows in its swing, placed at its switches
+        if swing is None:
+            heights = [ctx.reference_frame_placement(fid, w).act(c)[2] for w in ("initial", "final")
+                       for c in corners]
+            placed = placement_instants(ctx.config, contact.frame, min(heights[:4]) < 1e-3,
+                                        min(heights[4:]) < 1e-3)
+        else:
+            placed = sorted(set(placement_instants(ctx.config, contact.frame, False, False)) | set(swing[1]))
 
         def rows(pt, pp, fid=fid, corners=corners):
             R, p = pt.frame_placement(fid)
@@ -98,4 +103,5 @@ def _ground_clearance(spec, ctx, path, terms):
                                   params=lambda s, placed=placed: np.array(
                                       [clearance_ramp(s, placed, margin, ramp)]),
                                   separate=True, points=_fine_points(spec, ctx),
-                                  key=f"{cname}|{margin:.9g}|{ramp:.9g}"))
+                                  key=f"{cname}|{margin:.9g}|{ramp:.9g}",
+                                  window=None if swing is None else swing[0]))

@@ -8,6 +8,7 @@ import numpy as np
 
 from ...core.errors import FieldError
 from .base import INF, Block, Terms, _name, constraint
+from .switches import closure_band, phased_stability, stance_window, switch_blocks
 
 
 @constraint("contact_stability")
@@ -45,13 +46,18 @@ def _contact_stability(spec, ctx, path, terms):
         lb = np.array([-INF, fz_min, -INF, -INF, -INF, -INF])
         ub = np.array([0.0, INF, 0.0, 0.0, 0.0, 0.0])
         limit = np.array([weight, weight, weight * 0.1, weight * 0.1, weight * 0.1, weight * 0.1])
-        terms.blocks.append(Block(f"{_name(spec)}:{cname}", "contact_stability", rows, lb, ub, limit,
-                                  labels=("friction_cone", "no_take_off", "cop_x_pos", "cop_x_neg",
-                                          "cop_y_pos", "cop_y_neg")))
+        block = Block(f"{_name(spec)}:{cname}", "contact_stability", rows, lb, ub, limit,
+                      labels=("friction_cone", "no_take_off", "cop_x_pos", "cop_x_neg",
+                              "cop_y_pos", "cop_y_neg"))
+        if cname in ctx.setup.phased_contacts:  # in its stance only (contact phases)
+            block = phased_stability(block, ctx, cname, fz_min)
+        terms.blocks.append(block)
 
 
 def closure_blocks(ctx, terms: Terms):
-    """Extra contacts stay where they are: position and orientation equalities at every point."""
+    """Extra contacts stay where they are: position and orientation equalities at every point
+    (a phased contact: at the points of its stance, within CLOSURE_BAND, and its touch-down
+    twist bounded: `switches.switch_blocks`)."""
     for cname in ctx.setup.extra_contacts:
         if cname in ctx.setup.closed_contacts:
             continue  # its leg's joints are computed to hold it: nothing to constrain
@@ -64,6 +70,10 @@ def closure_blocks(ctx, terms: Terms):
             return ca.vertcat(p - p0, 0.5 * (E[2, 1] - E[1, 2]), 0.5 * (E[0, 2] - E[2, 0]),
                               0.5 * (E[1, 0] - E[0, 1]))
 
-        terms.blocks.append(Block(f"closure:{cname}", "contact_closure", expr, np.zeros(6), np.zeros(6),
+        # a phased contact: within a band (switches.CLOSURE_BAND), not below the ground
+        band = closure_band(ctx, cname)
+        terms.blocks.append(Block(f"closure:{cname}", "contact_closure", expr, band[0], band[1],
                                   np.array([1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3]),
-                                  labels=("x", "y", "z", "rx", "ry", "rz")))
+                                  labels=("x", "y", "z", "rx", "ry", "rz"),
+                                  window=stance_window(ctx, cname)))
+    switch_blocks(ctx, terms)

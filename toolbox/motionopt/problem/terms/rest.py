@@ -17,7 +17,9 @@ def _rest_contacts(spec, ctx, path, terms):
     least `cop_margin` of the sole's half-length (half-width) away from its edges."""
     motion = ctx.config.get("motion") or {}
     instants = [s for s, on in ((0.0, motion.get("rest_start", True)), (1.0, motion.get("rest_end", True))) if on]
-    contacts = list(ctx.setup.contacts)
+    # with contact phases: the contacts on the ground at every rest instant
+    contacts = [c for c in ctx.setup.contacts if c not in ctx.setup.phased_contacts
+                or all(ctx.setup.phases.active(c, s) for s in instants)]
     if not instants or not contacts or not ctx.robot.floating_base:
         terms.notes.append(f"{_name(spec)}: the motion has no contact at rest (rest_start / rest_end)")
         return
