@@ -23,7 +23,7 @@ from .closures import _closed_arms, _closed_legs
 from .context import _Context
 from .layout import Layout, build_layout
 from .phases import contact_phases, phase_placements, time_bounds, wrench_zero
-from .postures import (_check_end_postures, _final_posture, _initial_posture, _joint_lookup,
+from .postures import (_check_end_postures, _final_posture, _initial_posture, _joint_lookup, _level,
                        _motion_contacts)
 from .robot import _robot_with_masses, saved_robot  # noqa: F401 (saved_robot: named here by its callers)
 from .setup import MotionSetup
@@ -64,7 +64,7 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     joint_of = _joint_lookup(robot)
     q_init, placements = _initial_posture(robot, motion, contacts, joint_of)
     phases = contact_phases(motion)  # None: one set of supports (motion.contacts)
-    placements = phase_placements(robot, phases, placements)
+    placements = phase_placements(robot, phases, placements, _level)
     final_spec = motion.get("final_posture", "initial")
     q_final = _final_posture(robot, final_spec, contacts, placements, q_init, joint_of)
     fixed = _fixed_joints(robot, motion, q_init, joint_of)

@@ -182,14 +182,13 @@ def wrench_zero(setup, degree: int, n_coef: int) -> tuple[tuple[int, ...], ...]:
     return tuple(zero_coefficients(setup.phases, c, degree, n_coef) for c in setup.wrench_names)
 
 
-def phase_placements(robot, phases: ContactPhases | None, placements: dict) -> dict:
+def phase_placements(robot, phases: ContactPhases | None, placements: dict, level) -> dict:
     """Where each phased contact holds: its placement at the initial posture when it is on the
-    ground from the start, else that placement levelled onto the ground (z = 0, flat, same x, y
-    and heading): a contact that lands later lands where the initial posture has it above."""
+    ground from the start, else that placement levelled onto the ground by `level(placement,
+    z_surf)` (`postures._level`: z = 0, flat, same x, y and heading): a contact that lands later
+    lands where the initial posture has it above."""
     if phases is None:
         return placements
-    from .postures import _level
-
     out = dict(placements)
     for c in phases.phased:
         if not phases.active(c, 0.0):

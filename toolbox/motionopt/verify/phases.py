@@ -9,6 +9,27 @@ from __future__ import annotations
 import numpy as np
 
 
+def contact_drift(problem, points, s_dense) -> tuple:
+    """(worst distance [m], its s, worst rotation [rad]) of the extra contacts from their
+    placements, at the dense points where each is on the ground (all of them but in a swing)."""
+    import pinocchio as pin
+
+    setup, robot = problem.setup, problem.robot
+    drift, at, turn = 0.0, None, 0.0
+    for c in setup.extra_contacts:
+        fid = robot.contacts[c].frame_id
+        M0 = setup.contact_placements[c]
+        for pt, s in zip(points, s_dense):
+            if setup.phases is not None and not setup.phases.active(c, float(s)):
+                continue
+            R, p = pt.frame_placement(fid)
+            d = float(np.linalg.norm(p - M0.translation))
+            if d > drift:
+                drift, at = d, float(s)
+            turn = max(turn, float(np.linalg.norm(pin.log3(M0.rotation.T @ R))))
+    return drift, at, turn
+
+
 def phase_report(problem, sol, points, s_dense, point_at) -> dict:
     """{"phases": the sequence with its times, "contacts": per phased contact its figures};
     empty for a motion of one set of supports. `point_at(s)`: a PointNumeric at s."""

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..physics.numeric import close_chains, friction_torque, support_base_state, support_wrench
-from .phases import phase_report
+from .phases import contact_drift, phase_report
 from ..problem.build import MotionProblem
 from ..motion.solution import Solution
 
@@ -171,19 +171,8 @@ def verify(problem: MotionProblem, sol: Solution, *, dense_factor: int = 10, tol
             vals.append((_violation(g, b.lb, b.ub, b.limit).max() if g.size else 0.0, s))
         _record(out, b.family, vals, tol, b.name)
     # contact drift of extra contacts (metres; closure equality is a family too), in their stance
-    phases = problem.setup.phases
-    for c in problem.setup.extra_contacts:
-        fid = robot.contacts[c].frame_id
-        M0 = problem.setup.contact_placements[c]
-        for pt, s in zip(points, s_dense):
-            if phases is not None and not phases.active(c, float(s)):
-                continue
-            R, p = pt.frame_placement(fid)
-            drift = float(np.linalg.norm(p - M0.translation))
-            turn = float(np.linalg.norm(pin.log3(M0.rotation.T @ R)))
-            if drift > out.contact_drift:
-                out.contact_drift, out.contact_drift_at = drift, float(s)
-            out.contact_drift_rotation = max(out.contact_drift_rotation, turn)
+    out.contact_drift, out.contact_drift_at, out.contact_drift_rotation = contact_drift(problem, points,
+                                                                                        s_dense)
     out.rest = rest_state(problem, sol)
     out.phases = phase_report(problem, sol, points, s_dense, lambda s: PointNumeric(problem, sol, s * sol.T))
     # the hands holding a carried object keep their relative placement (the grasp closure)
