@@ -258,3 +258,27 @@ def test_showcase_forces_are_continuous_at_200_hz(showcase):
     assert swing.sum() > 20 and np.all(ref.wrenches["left_foot"][swing] == 0.0)
     before = fz[(ref.t <= lift) & (ref.t > lift - 5 / 200.0)]
     assert len(before) >= 4 and np.all(np.diff(before) <= 1e-9) and before[-1] < 0.01 * weight
+
+
+def test_a_contact_that_lands_later_lands_levelled_below_where_it_starts():
+    """A contact not on the ground in the first phase holds, once it lands, where the initial
+    posture has it, levelled onto the ground: z = 0, flat, same x, y and heading."""
+    import pinocchio as pin
+
+    config = study_config("mini_kick_from_standing")
+    config["motion"]["phases"] = [{"contacts": ["right_foot"], "duration": 0.6},
+                                  {"contacts": ["right_foot", "left_foot"], "duration": 0.6}]
+    config["motion"]["initial_posture"] = {"from": "crouch", "joints": {"left_knee": 1.2,
+                                                                        "left_ankle_roll": 0.1}}
+    config["motion"]["final_posture"] = "free"
+    config["constraints"] = [c for c in config["constraints"] if c["type"] != "rest_contacts"]
+    prob = build_problem(config)
+    data = prob.robot.model.createData()
+    pin.framesForwardKinematics(prob.robot.model, data, prob.initial_q)
+    start = data.oMf[prob.robot.contacts["left_foot"].frame_id]
+    held = prob.setup.contact_placements["left_foot"]
+    assert start.translation[2] > 0.02  # the left foot starts in the air
+    assert held.translation[2] == pytest.approx(0.0, abs=1e-12)
+    assert np.allclose(held.translation[:2], start.translation[:2], atol=1e-12)
+    assert np.allclose(held.rotation[:, 2], [0.0, 0.0, 1.0], atol=1e-12)
+    assert prob.layout.wrench_zero == ((0, 1, 2, 3, 4, 5, 6, 7, 8),)  # its stance: s in [0.5, 1]

@@ -192,5 +192,5 @@ def phase_placements(robot, phases: ContactPhases | None, placements: dict, leve
     out = dict(placements)
     for c in phases.phased:
         if not phases.active(c, 0.0):
-            out[c] = _level(placements[c], robot.contacts[c].sole.z_surf)
+            out[c] = level(placements[c], robot.contacts[c].sole.z_surf)
     return out
