@@ -124,7 +124,10 @@ def linear_solver_available(name: str) -> bool:
 
 def _iterations(stats: dict, ipopt: dict) -> int:
     """IPOPT's iteration count; 0 when it never started (casadi then reports uninitialised memory:
-    iterations -812998992 in a summary)."""
+    iterations -812998992 in a summary; also a small number, e.g. 1 after other solves in the
+    same process, so an option IPOPT refused counts 0 whatever the stat says)."""
+    if stats.get("return_status") == "Invalid_Option":
+        return 0
     n = stats.get("iter_count", 0)
     try:
         n = int(n)
