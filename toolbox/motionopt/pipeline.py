@@ -127,14 +127,16 @@ def _summary(result, geometry: dict, notes: list, posture_summaries: dict, warm_
         "object": geometry.get("object"),
         "notes": notes,
         "rest_contacts": ver.rest,
+        **({"contact_phases": ver.phases} if ver.phases else {}),  # a contact sequence (verify.phases)
     }
     return summary
 
 
 def _describe_build(study) -> str:
     """The 'build' phase's announcement: what is being built, with its sizes."""
-    disc = study.discretization
-    contacts = ", ".join(study.motion.contacts) or "no contact"
+    disc, motion = study.discretization, study.motion
+    contacts = (" -> ".join("+".join(p.contacts) for p in motion.phases) if motion.phases
+                else ", ".join(motion.contacts) or "no contact")
     return (f"the optimization problem of robot {study.robot} on {contacts}: "
             f"{disc.coefficients} spline coefficients per joint, "
             f"{disc.integration_points} integration and {disc.constraint_points} "
