@@ -282,3 +282,25 @@ def test_a_contact_that_lands_later_lands_levelled_below_where_it_starts():
     assert np.allclose(held.translation[:2], start.translation[:2], atol=1e-12)
     assert np.allclose(held.rotation[:, 2], [0.0, 0.0, 1.0], atol=1e-12)
     assert prob.layout.wrench_zero == ((0, 1, 2, 3, 4, 5, 6, 7, 8),)  # its stance: s in [0.5, 1]
+
+
+def test_showcase_exported_table_says_which_contacts_hold(showcase, tmp_path):
+    """The CSV of the showcase's reference: contact:left_foot is 0 strictly inside the swing and
+    1 in stance, contact:right_foot (the support) 1 throughout; the sidecar has the switches."""
+    from motionopt.export.tables import read_csv, write_csv
+
+    point, _ = showcase
+    ref = Reference.load(point / "reference.npz")
+    csv, side = write_csv(ref, tmp_path / "reference.csv")
+    lines = csv.read_text().splitlines()
+    header = lines[0].split(",")
+    data = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    sw = json.loads(side.read_text())["contact_phases"]["switches"]["left_foot"]
+    (lift,), (land,) = sw["lift_off"], sw["touch_down"]
+    t, left = data[:, 0], data[:, header.index("contact:left_foot")]
+    assert 0.0 < lift < land < t[-1]
+    assert np.all(left[(t > lift + 1e-9) & (t < land - 1e-9)] == 0.0) and np.any(left == 0.0)
+    assert np.all(left[(t <= lift) | (t >= land)] == 1.0)
+    assert np.all(data[:, header.index("contact:right_foot")] == 1.0)
+    back = read_csv(csv)  # checks the state columns against the sidecar's phases
+    assert np.array_equal(back.t, ref.t) and np.array_equal(back.q, ref.q)

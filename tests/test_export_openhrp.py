@@ -32,9 +32,10 @@ def test_files_and_layout(reference, tmp_path):
     written = write_openhrp(reference, tmp_path / "kick")
     assert sorted(p.name for p in written) == sorted(
         ["kick.pos", "kick.vel", "kick.acc", "kick.torque", "kick.zmp", "kick.waist", "kick.wrenches",
-         "kick.openhrp.json"])
+         "kick.contacts", "kick.openhrp.json"])
     n, nc = len(JOINTS), len(CONTACTS)
-    dims = {"pos": n, "vel": n, "acc": n, "torque": n, "zmp": 3, "waist": 6, "wrenches": 6 * nc}
+    dims = {"pos": n, "vel": n, "acc": n, "torque": n, "zmp": 3, "waist": 6, "wrenches": 6 * nc,
+            "contacts": nc}
     for ext, dim in dims.items():
         path = tmp_path / f"kick.{ext}"
         lines = path.read_text().splitlines()

@@ -30,7 +30,8 @@ def test_header_names_every_column_in_order(tmp_path):
                 + [f"base_acc:{s}" for s in ("ax", "ay", "az", "dwx", "dwy", "dwz")]
                 + [f"f:{c}:{s}" for c in CONTACTS for s in ("fx", "fy", "fz", "mx", "my", "mz")]
                 + [f"cop:{c}:{s}" for c in CONTACTS for s in "xyz"]
-                + [f"com:{s}" for s in "xyz"] + [f"zmp:{s}" for s in "xyz"])
+                + [f"com:{s}" for s in "xyz"] + [f"zmp:{s}" for s in "xyz"]
+                + [f"contact:{c}" for c in CONTACTS])  # contact states last (issue 21)
     assert header == expected
     rows = csv.read_text().splitlines()[1:]
     assert len(rows) == 5 and all(len(r.split(",")) == len(header) for r in rows)

@@ -12,6 +12,10 @@ Names (CSV header, JSON sidecar, and -- with '.' for ':' -- the FMU variables):
     f:<contact>:fx fy fz mx my mz       wrench on the robot, contact frame [N, N.m]
     cop:<contact>:x y z                 centre of pressure, world [m]
     com:x y z   zmp:x y z               centre of mass, zero-moment point, world [m]
+    contact:<contact>                   1 on the ground, 0 in the air (`contacts.contact_states`) [1]
+
+The contact-state columns come last, one per wrench contact, so older readers that index columns
+by position keep theirs.
 
 Joint units are "rad" (revolute) unless `joint_units` or `reference.meta["joint_units"]` say "m".
 """
@@ -105,6 +109,7 @@ def table_columns(reference, joint_units: dict[str, str]) -> list[Column]:
     for fld in ("com", "zmp"):
         for i, s in enumerate(XYZ):
             cols.append(Column(f"{fld}:{s}", "m", fld, None, i))
+    cols += [Column(f"contact:{c}", "1", "contact", c, 0) for c in reference.wrenches]
     names = [c.name for c in cols]
     if len(set(names)) != len(names):
         dup = sorted({n for n in names if names.count(n) > 1})
@@ -114,6 +119,10 @@ def table_columns(reference, joint_units: dict[str, str]) -> list[Column]:
 
 def column_values(reference, column: Column) -> np.ndarray:
     """(N,) values of one column."""
+    if column.field == "contact":
+        from .contacts import contact_states
+
+        return contact_states(reference)[column.key]
     arr = getattr(reference, column.field)
     if column.key is not None:
         arr = arr[column.key]
@@ -121,13 +130,18 @@ def column_values(reference, column: Column) -> np.ndarray:
 
 
 def to_matrix(reference, columns: list[Column]) -> np.ndarray:
-    """(N, len(columns)) table."""
-    return np.column_stack([column_values(reference, c) for c in columns])
+    """(N, len(columns)) table (the contact states worked out once, not per column)."""
+    from .contacts import contact_states
+
+    states = contact_states(reference) if any(c.field == "contact" for c in columns) else {}
+    return np.column_stack([states[c.key] if c.field == "contact" else column_values(reference, c)
+                            for c in columns])
 
 
 def parse_header(names: list[str], source: str) -> tuple[list[Column], tuple[str, ...], list[str], list[str]]:
     """Columns of a CSV header written by `table_columns` -> (columns, joints, wrench contacts,
-    cop contacts). Units are left empty (the sidecar has them)."""
+    cop contacts). Units are left empty (the sidecar has them); contact-state columns come back
+    with field "contact" (derived data: `read_csv` checks them against the phases)."""
     if not names or names[0] != "t":
         raise UserError("the first column must be 't'", source=source, field="header")
     joints: dict[str, list[str]] = {f: [] for f in JOINT_FIELDS}
@@ -155,6 +169,8 @@ def parse_header(names: list[str], source: str) -> tuple[list[Column], tuple[str
                 raise UserError(f"unknown column {name!r}", source=source, field="header")
             (wrench_contacts if prefix == "f" else cop_contacts).append(contact)
             cols.append(Column(name, "", "wrenches" if prefix == "f" else "cop", contact, subs.index(comp)))
+        elif prefix == "contact":
+            cols.append(Column(name, "", "contact", rest, 0))
         else:
             raise UserError(f"unknown column {name!r}", source=source, field="header")
     order = tuple(joints["q"])

@@ -15,7 +15,11 @@ matter. The files loadPattern reads, and their dimension:
 
 We also write `<base>.vel` (joint velocities) and `<base>.acc` (joint accelerations) in the same
 layout; the upstream loadPattern does not read those two (its `.gsens` is a 3-D body
-acceleration, which we do not write), other players do. One line per sample, values printed with
+acceleration, which we do not write), other players do. `<base>.contacts` (issue 21) is the same
+record layout, `time s_1 .. s_k`, one contact state per contact of `.wrenches` in the same order
+(1 on the ground, 0 in the air, `contacts.contact_states`): an extra file rather than more
+columns in `.wrenches`, so the force-sensor file keeps its 6-per-sensor width; the upstream
+loadPattern does not read it either. The sidecar carries the phases and switch instants. One line per sample, values printed with
 Python's shortest round-trip repr (exact when read back as float64). roll-pitch-yaw follow
 OpenHRP's `rotFromRpy`: R = Rz(yaw) Ry(pitch) Rx(roll). Wrenches are the ones the ground applies on
 the robot in each contact frame, in the contact order of the sidecar `<base>.openhrp.json`, which
@@ -34,10 +38,11 @@ import numpy as np
 from ..core.atomic import write_text_atomic
 from ..core.errors import UserError
 from .columns import check_name, resolve_joint_units
+from .contacts import contact_states, phases_of
 from .tables import grid_sidecar, provenance, sample_rate, write_json
 
 OPENHRP_FORMAT = "motionopt.openhrp/1"
-EXTENSIONS = ("pos", "vel", "acc", "torque", "zmp", "waist", "wrenches")
+EXTENSIONS = ("pos", "vel", "acc", "torque", "zmp", "waist", "wrenches", "contacts")
 
 
 # ---- rotations ----------------------------------------------------------------------------------
@@ -110,7 +115,7 @@ def waist_and_zmp(reference) -> tuple[np.ndarray, np.ndarray]:
 
 
 def write_openhrp(reference, base: str | os.PathLike, *, joint_units: dict[str, str] | None = None) -> list[Path]:
-    """Write `<base>.pos .vel .acc .torque .zmp .waist [.wrenches]` and `<base>.openhrp.json`."""
+    """Write `<base>.pos .vel .acc .torque .zmp .waist [.wrenches .contacts]` and `<base>.openhrp.json`."""
     base = Path(base)
     units = resolve_joint_units(reference, joint_units)
     for j in reference.joint_names:
@@ -125,6 +130,7 @@ def write_openhrp(reference, base: str | os.PathLike, *, joint_units: dict[str, 
     }
     if reference.wrenches:
         contents["wrenches"] = np.column_stack(list(reference.wrenches.values()))
+        contents["contacts"] = np.column_stack(list(contact_states(reference).values()))
     written = []
     for ext, values in contents.items():
         path = base.with_name(f"{base.name}.{ext}")
@@ -149,7 +155,9 @@ def write_openhrp(reference, base: str | os.PathLike, *, joint_units: dict[str, 
             "zmp": "time x y z (m), ZMP in the waist (base link) frame",
             "waist": "time x y z (m, world) roll pitch yaw (rad), R = Rz(yaw) Ry(pitch) Rx(roll)",
             "wrenches": "time then fx fy fz mx my mz (N, N.m) per contact, ground on robot, contact frame",
+            "contacts": "time then one state per contact (1 on the ground, 0 in the air), contact order",
         },
+        "contact_phases": phases_of(reference),
         "source": {"study_hash": prov["study_hash"]},
         "checks": prov["checks"],
         "meta": reference.meta,
@@ -163,7 +171,7 @@ def write_openhrp(reference, base: str | os.PathLike, *, joint_units: dict[str, 
 class OpenHRPPattern:
     """What a set of pattern files holds. t: (N,) s; q, qd, qdd, tau: (N, n) or None when the file
     is absent; zmp: (N, 3) in the waist frame; waist: (N, 6) x y z roll pitch yaw;
-    wrenches: contact -> (N, 6)."""
+    wrenches: contact -> (N, 6); contacts: contact -> (N,) state (1 ground, 0 air)."""
 
     t: np.ndarray
     q: np.ndarray | None
@@ -173,6 +181,7 @@ class OpenHRPPattern:
     zmp: np.ndarray | None
     waist: np.ndarray | None
     wrenches: dict[str, np.ndarray] = field(default_factory=dict)
+    contacts: dict[str, np.ndarray] = field(default_factory=dict)
     joint_names: tuple[str, ...] = ()
     robot: str = ""
     meta: dict = field(default_factory=dict)
@@ -231,7 +240,7 @@ def read_openhrp(base: str | os.PathLike, joint_names: tuple[str, ...] | None = 
     contacts = list(side.get("contacts", contacts or []))
     n = len(joint_names) if joint_names else None
     dims = {"pos": n, "vel": n, "acc": n, "torque": n, "zmp": 3, "waist": 6,
-            "wrenches": 6 * len(contacts) if contacts else None}
+            "wrenches": 6 * len(contacts) if contacts else None, "contacts": len(contacts) or None}
     records: dict[str, np.ndarray] = {}
     for ext, dim in dims.items():
         path = base.with_name(f"{base.name}.{ext}")
@@ -256,10 +265,23 @@ def read_openhrp(base: str | os.PathLike, joint_names: tuple[str, ...] | None = 
             raise UserError(f"{values.shape[1]} wrench values per record, not 6 per contact",
                             source=f"{base}.wrenches")
         wrenches = {c: values[:, 6 * i:6 * i + 6] for i, c in enumerate(contacts)}
+    states = _states(records, contacts or list(wrenches), base)
 
     def get(ext):
         return records[ext][:, 1:] if ext in records else None
 
     return OpenHRPPattern(t=t, q=get("pos"), qd=get("vel"), qdd=get("acc"), tau=get("torque"),
-                          zmp=get("zmp"), waist=get("waist"), wrenches=wrenches, joint_names=joint_names,
+                          zmp=get("zmp"), waist=get("waist"), wrenches=wrenches, contacts=states,
+                          joint_names=joint_names,
                           robot=side.get("robot", ""), meta=side.get("meta", {}))
+
+
+def _states(records: dict, contacts: list, base: Path) -> dict[str, np.ndarray]:
+    """contact -> (N,) states from `<base>.contacts` ({} without it)."""
+    if "contacts" not in records:
+        return {}
+    values = records["contacts"][:, 1:]
+    if values.shape[1] != len(contacts):
+        raise UserError(f"{values.shape[1]} contact states per record, not one per contact",
+                        source=f"{base}.contacts")
+    return {c: values[:, i] for i, c in enumerate(contacts)}

@@ -4,7 +4,9 @@ Values are written with Python's shortest round-trip repr, so reading the CSV ba
 float64 numbers bit for bit. The sidecar (`<file>.csv.json`) records the robot, joint order, the
 unit of every column, the sample rate and how the rows' times were made ("grid": t_k = k / rate
 exactly, and whether the last row, the motion's end, is off that grid), the source study hash and check results found in
-`reference.meta`, and the whole meta so `read_csv` rebuilds the Reference exactly.
+`reference.meta`, the contact phases (`contact_phases`: each phase's name, contacts, start and end,
+each contact's lift-off and touch-down instants [s], and the contact-state columns), and the whole
+meta so `read_csv` rebuilds the Reference exactly.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ import numpy as np
 
 from ..core.atomic import write_text_atomic
 from ..core.errors import UserError
-from .columns import column_values, parse_header, resolve_joint_units, table_columns
+from .columns import parse_header, resolve_joint_units, table_columns, to_matrix
+from .contacts import contact_states, phases_of
 
 TABLE_FORMAT = "motionopt.table/1"
 CONVENTIONS = {
@@ -30,6 +33,7 @@ CONVENTIONS = {
     "com": "centre of mass, world",
     "zmp": "zero-moment point on the ground, world",
     "tau": "feed-forward joint torque including friction",
+    "contact": "1 when the contact is on the ground (switch instants included), 0 in the air",
 }
 
 
@@ -118,6 +122,9 @@ def sidecar(reference, file_name: str, columns, fmt: str = TABLE_FORMAT, **extra
         "checks": prov["checks"],
         "conventions": CONVENTIONS,
         "plant": reference.meta.get("plant"),  # what `motionopt simulate` builds its plant from
+        "contact_phases": {**phases_of(reference),
+                           "columns": [{"name": c.name, "unit": c.unit, "contact": c.key}
+                                       for c in columns if c.field == "contact"]},
         **extra,
         "meta": reference.meta,
     }
@@ -140,7 +147,7 @@ def write_csv(reference, path: str | os.PathLike, *, joint_units: dict[str, str]
     path = Path(path)
     units = resolve_joint_units(reference, joint_units)
     columns = table_columns(reference, units)
-    data = np.column_stack([column_values(reference, c) for c in columns])
+    data = to_matrix(reference, columns)
     lines = [",".join(c.name for c in columns)]
     lines += [",".join(map(repr, row)) for row in data.tolist()]
     write_text_atomic(path, "\n".join(lines) + "\n")
@@ -187,8 +194,10 @@ def read_csv(path: str | os.PathLike):
         arrays[k] = np.zeros((n, w))
     wrenches = {c: np.zeros((n, 6)) for c in wrench_contacts}
     cop = {c: np.zeros((n, 3)) for c in cop_contacts}
-    seen_keyed = {(c.field, c.key, c.index) for c in columns if c.key is not None}
+    seen_keyed = {(c.field, c.key, c.index) for c in columns if c.key is not None and c.field != "contact"}
     for i, col in enumerate(columns[1:], start=1):
+        if col.field == "contact":
+            continue
         if col.key is not None:
             (wrenches if col.field == "wrenches" else cop)[col.key][:, col.index] = data[:, i]
         else:
@@ -199,17 +208,36 @@ def read_csv(path: str | os.PathLike):
     missing += [f"cop:{c}" for c in cop_contacts if any(("cop", c, i) not in seen_keyed for i in range(3))]
     if missing:
         raise UserError(f"missing columns for {', '.join(missing)}", source=str(path), field="header")
-    robot, meta = "", {}
-    side_path = sidecar_path(path)
-    if side_path.exists():
-        try:
-            side = json.loads(side_path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise UserError(f"unreadable sidecar ({exc})", source=str(side_path)) from None
-        if not isinstance(side, dict) or side.get("format") != TABLE_FORMAT:
-            raise UserError(f"not a {TABLE_FORMAT} sidecar", source=str(side_path), field="format")
-        robot, meta = side.get("robot", ""), side.get("meta", {})
+    robot, meta = _read_sidecar(sidecar_path(path))
     try:
-        return Reference(robot=robot, joint_names=joints, wrenches=wrenches, cop=cop, meta=meta, **arrays)
+        ref = Reference(robot=robot, joint_names=joints, wrenches=wrenches, cop=cop, meta=meta, **arrays)
     except ValueError as exc:
         raise UserError(str(exc), source=str(path)) from None
+    _check_states(ref, {c.key: data[:, i] for i, c in enumerate(columns) if c.field == "contact"}, path)
+    return ref
+
+
+def _read_sidecar(side_path: Path) -> tuple[str, dict]:
+    """(robot, meta) from a table's sidecar; ("", {}) when there is none."""
+    if not side_path.exists():
+        return "", {}
+    try:
+        side = json.loads(side_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise UserError(f"unreadable sidecar ({exc})", source=str(side_path)) from None
+    if not isinstance(side, dict) or side.get("format") != TABLE_FORMAT:
+        raise UserError(f"not a {TABLE_FORMAT} sidecar", source=str(side_path), field="format")
+    return side.get("robot", ""), side.get("meta", {})
+
+
+def _check_states(reference, read: dict, path: Path) -> None:
+    """The contact-state columns are derived from the phases in meta: a table whose columns
+    disagree with them (edited, or another sequence's sidecar) is refused rather than trusted."""
+    expected = contact_states(reference)
+    for c, values in read.items():
+        if c not in expected:
+            raise UserError(f"column contact:{c} names no wrench contact", source=str(path), field="header")
+        if not np.array_equal(values, expected[c]):
+            row = int(np.flatnonzero(values != expected[c])[0])
+            raise UserError(f"contact:{c} at t = {reference.t[row]:.6g} s disagrees with the "
+                            "sidecar's contact phases", source=f"{path}:{row + 2}", field="contact")

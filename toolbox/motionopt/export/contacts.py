@@ -1,0 +1,70 @@
+"""Contact states of an exported table: which contacts hold the robot at each row.
+
+A controller switching its force distribution or its stabilizer's support needs the contact
+sequence row by row, not only the wrenches (a zero wrench may be a touch-down instant or a foot
+in the air). The states come from `reference.meta["contact_phases"]` (`ContactPhases.describe`,
+written when the reference is sampled): a contact is on the ground (1) on the closed time
+intervals of the phases that name it, in the air (0) elsewhere; at a switch instant it counts as
+on the ground (its wrench is zero there). A single-phase motion has the same columns, all 1, so
+controllers read one format. Contacts that carry a wrench but no phase names stay 1.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.errors import UserError
+
+TOLERANCE = 1e-9  # s: a row this close to a switch instant is at it
+
+
+def phases_of(reference) -> dict:
+    """The motion's phases as the sidecar names them: every phase (a name, its contacts, start
+    and end [s]) and each phased contact's lift-off and touch-down instants [s]; one phase of
+    every wrench contact over the whole table when the motion has a single set of supports."""
+    given = reference.meta.get("contact_phases")
+    if not given:
+        t0, t1 = float(reference.t[0]), float(reference.t[-1])
+        phases = [{"contacts": list(reference.wrenches), "start": t0, "end": t1}]
+        given = {"support": reference.meta.get("support"), "phases": phases, "switches": {}}
+    phases = [{"name": _name(k, p["contacts"]), "contacts": list(p["contacts"]),
+               "start": float(p["start"]), "end": float(p["end"])} for k, p in enumerate(given["phases"])]
+    _check_span(reference, phases)
+    return {"support": given.get("support"), "phases": phases,
+            "switches": {c: {"lift_off": [float(s) for s in sw.get("lift_off", [])],
+                             "touch_down": [float(s) for s in sw.get("touch_down", [])]}
+                         for c, sw in (given.get("switches") or {}).items()}}
+
+
+def _name(k: int, contacts) -> str:
+    return f"{k}: " + ("+".join(contacts) if contacts else "flight")
+
+
+def _check_span(reference, phases) -> None:
+    """The phases must cover the table's times: a retimed or shifted reference (post) no longer
+    matches the optimized phase times, and a wrong contact state is worse than none."""
+    t0, t1 = float(reference.t[0]), float(reference.t[-1])
+    start, end = phases[0]["start"], phases[-1]["end"]
+    slack = 1e-6 * max(1.0, abs(t1))
+    if abs(start - t0) > slack or abs(end - t1) > slack:
+        raise UserError(f"the contact phases span {start:.6g}..{end:.6g} s but the table "
+                        f"{t0:.6g}..{t1:.6g} s (retimed or shifted after the optimization): "
+                        "the contact-state columns cannot be placed", field="contact_phases")
+
+
+def contact_states(reference) -> dict[str, np.ndarray]:
+    """contact -> (N,) 1.0 on the ground, 0.0 in the air, for every wrench contact of the table."""
+    phases = phases_of(reference)["phases"]
+    t = np.asarray(reference.t, dtype=float)
+    named = {c for p in phases for c in p["contacts"]}
+    out = {}
+    for c in reference.wrenches:
+        if c not in named:
+            out[c] = np.ones(len(t))
+            continue
+        on = np.zeros(len(t), dtype=bool)
+        for p in phases:
+            if c in p["contacts"]:
+                on |= (t >= p["start"] - TOLERANCE) & (t <= p["end"] + TOLERANCE)
+        out[c] = on.astype(float)
+    return out
