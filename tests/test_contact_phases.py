@@ -303,4 +303,5 @@ def test_showcase_exported_table_says_which_contacts_hold(showcase, tmp_path):
     assert np.all(left[(t <= lift) | (t >= land)] == 1.0)
     assert np.all(data[:, header.index("contact:right_foot")] == 1.0)
     back = read_csv(csv)  # checks the state columns against the sidecar's phases
-    assert np.array_equal(back.t, ref.t) and np.array_equal(back.q, ref.q)
+    assert back.equals(ref, atol=0.0)  # every array to the bit (the left CoP NaN in the swing)
+    assert np.all(np.isnan(back.cop["left_foot"][(t > lift + 1e-9) & (t < land - 1e-9)]))

@@ -189,15 +189,16 @@ class Reference:
                             source=str(path)) from None
 
     def equals(self, other: "Reference", atol: float = 0.0) -> bool:
-        """Same names and arrays (to `atol`); used by round-trip tests."""
+        """Same names and arrays (to `atol`; NaN where the other has NaN: the centre of pressure
+        of a contact that carries no force); used by round-trip tests."""
         if (self.robot, self.joint_names) != (other.robot, other.joint_names):
             return False
         for f in fields(self):
             a, b = getattr(self, f.name), getattr(other, f.name)
             if isinstance(a, np.ndarray):
-                if a.shape != b.shape or not np.allclose(a, b, atol=atol, rtol=0):
+                if a.shape != b.shape or not np.allclose(a, b, atol=atol, rtol=0, equal_nan=True):
                     return False
             elif isinstance(a, dict) and f.name in ("wrenches", "cop", "grasp"):
-                if a.keys() != b.keys() or any(not np.allclose(a[k], b[k], atol=atol, rtol=0) for k in a):
+                if a.keys() != b.keys() or any(not np.allclose(a[k], b[k], atol=atol, rtol=0, equal_nan=True) for k in a):
                     return False
         return True
