@@ -18,21 +18,12 @@ from .schema import StudyConfig
 def point_config(data, *, source: str | None = None) -> StudyConfig:
     """The point's resolved config (a plain mapping, or already a `StudyConfig`) as a
     `StudyConfig`; a UserError naming the first field the schema refuses."""
-    from pydantic import ValidationError
-
-    from ..core.errors import dotted_path
-    from .diagnostics import problem_from_error
-
     if isinstance(data, StudyConfig):
         return data
     if not isinstance(data, dict):
         raise UserError(f"got {type(data).__name__} (expected a point's resolved config: a mapping)",
                         source=source)
-    try:
-        return StudyConfig.model_validate(data)
-    except ValidationError as exc:
-        path, message = problem_from_error(exc.errors(include_url=False)[0], StudyConfig, data)
-        raise UserError(message, source=source, field=dotted_path(tuple(path)) or None) from None
+    return _validated(StudyConfig, data, source)
 
 
 def saved_point_config(folder: Path) -> StudyConfig | None:
@@ -45,32 +36,34 @@ def saved_section(folder: Path, name: str):
     """One section of a folder's config.yaml (`simulate`, ...) as its schema model, or None when
     the folder has no config.yaml. For the stages that also read folders a study did not write
     whole (`motionopt simulate` on a run folder with a hand-written config.yaml)."""
+    data = _saved(folder)
+    if data is None:
+        return None
+    raw = data.get(name) if isinstance(data, dict) else None
+    return _validated(StudyConfig.model_fields[name].annotation, raw if raw is not None else {},
+                      str(Path(folder) / "config.yaml"), prefix=(name,))
+
+
+def _validated(model, data, source, prefix: tuple = ()):
+    """`model` validated from `data`; a UserError naming the first field it refuses."""
     from pydantic import ValidationError
 
     from ..core.errors import dotted_path
     from .diagnostics import problem_from_error
 
-    data = _saved(folder)
-    if data is None:
-        return None
-    model = StudyConfig.model_fields[name].annotation
-    raw = data.get(name) if isinstance(data, dict) else None
     try:
-        return model.model_validate(raw if raw is not None else {})
+        return model.model_validate(data)
     except ValidationError as exc:
-        path, message = problem_from_error(exc.errors(include_url=False)[0], model, raw)
-        raise UserError(message, source=str(Path(folder) / "config.yaml"),
-                        field=dotted_path((name, *path))) from None
+        path, message = problem_from_error(exc.errors(include_url=False)[0], model, data)
+        raise UserError(message, source=source, field=dotted_path((*prefix, *path)) or None) from None
 
 
 def _saved(folder: Path):
-    """The plain data of a folder's config.yaml, or None when it has none."""
+    """The plain data of a folder's config.yaml (read as every YAML input is: size limits, unique
+    keys, plain data), or None when it has none."""
+    from ..core.yamlio import load_yaml
+
     path = Path(folder) / "config.yaml"
     if not path.is_file():
         return None
-    import yaml
-
-    try:
-        return yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    except yaml.YAMLError as exc:
-        raise UserError(f"unreadable YAML ({exc})", source=str(path)) from None
+    return load_yaml(path, what="config").data or {}
