@@ -54,12 +54,16 @@ def test_functions_without_cse_evaluate_to_the_same_bits_as_with_it(functions):
     names = {f.name() for f in functions}
     assert any(n.startswith("mo_sep_") for n in names) and any(n.startswith("mo_hess_local") for n in names)
     rng = np.random.default_rng(7)
+    shorter = []  # Functions whose cse'd rebuild is smaller: proof that they were built without it
     for f in functions:
         symbols = f.sx_in()
         with_cse = ca.Function(f.name() + "_cse", symbols, f.call(symbols), {"cse": True})
         assert with_cse.n_instructions() <= f.n_instructions()
+        if with_cse.n_instructions() < f.n_instructions():
+            shorter.append(f.name())
         for _ in range(3):
             args = [ca.DM(f.sparsity_in(i), 0.3 * rng.standard_normal(f.sparsity_in(i).nnz()))
                     for i in range(f.n_in())]
             for a, b in zip(f.call(args), with_cse.call(args)):
                 assert np.array_equal(np.array(a.nonzeros()), np.array(b.nonzeros()), equal_nan=True), f.name()
+    assert shorter, "every Function equals its cse'd rebuild: were they built with cse?"
