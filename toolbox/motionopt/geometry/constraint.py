@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from .collision_model import CollisionModel, collision_model
+from .options import collision_option
 from .hull_support import _root_placement, body_frames, soft_support  # noqa: F401 (re-exported)
 from .trajectory import (DEEP, Linearization, default_linearization, solution_linearization,  # noqa: F401
                          support_configuration)
@@ -72,9 +73,9 @@ def collision_block(spec: dict, ctx, path, linearization: Linearization | None =
     cm = collision_model(robot)
     if cm is None or not cm.pairs:
         return None
-    margin = float(spec.get("margin", 0.005))
-    activation = float(spec.get("activation", 0.03))
-    beta = 1.0 / float(spec.get("smoothing", 0.001))
+    margin = float(collision_option(spec, "margin"))
+    activation = float(collision_option(spec, "activation"))
+    beta = 1.0 / float(collision_option(spec, "smoothing"))
     from .planes import chosen_pairs
 
     lin = linearization or default_linearization(ctx)
@@ -92,8 +93,8 @@ def collision_block(spec: dict, ctx, path, linearization: Linearization | None =
                   lb=np.full(len(active), margin), ub=np.full(len(active), np.inf),
                   limit=np.full(len(active), max(margin, 0.01)), labels=labels,
                   n_params=PARAMS_PER_PAIR * len(active), params=params, separate=True,
-                  curvature=bool(spec.get("curvature", True)),
-                  key=content_hash(robot.name, *labels, f"{beta:.6g}", str(spec.get("curvature", True)),
+                  curvature=bool(collision_option(spec, "curvature")),
+                  key=content_hash(robot.name, *labels, f"{beta:.6g}", str(collision_option(spec, "curvature")),
                                    *(f"{cm.bodies[q].support_error:.9g}" for p in active for q in p),
                                    "support-subset", length=12))
     return block if active else None
@@ -151,7 +152,7 @@ def _rebuilt(problem, linearization_for, forced=()):
     for k, spec in specs:
         name = spec.get("name") or "self_collision"
         old = [i for i, b in enumerate(blocks) if b.name == name]
-        if spec.get("rows", "planes") == "planes":  # nothing to relinearize: only new pairs
+        if collision_option(spec, "rows") == "planes":  # nothing to relinearize: only new pairs
             keep = tuple(block_pairs(blocks[old[0]])) if old else ()
             if not set(forced) - set(keep):
                 continue  # no new pair: the same block (or none, when no pair was near)

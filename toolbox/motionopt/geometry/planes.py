@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from .collision_model import collision_model
+from .options import collision_option
 from .hull_support import _root_placement, body_frames, soft_support
 from .trajectory import default_linearization
 from .distance import body_witnesses
@@ -102,8 +103,8 @@ def plane_block(spec: dict, ctx, forced=(), points=()):
     cm = collision_model(robot)
     if cm is None or not cm.pairs:
         return None
-    margin = float(spec.get("margin", 0.005))
-    activation = float(spec.get("activation", 0.03))
+    margin = float(collision_option(spec, "margin"))
+    activation = float(collision_option(spec, "activation"))
     beta = 1.0 / PLANE_SMOOTHING
     pairs = chosen_pairs(cm, default_linearization(ctx), margin, activation, forced)
     if not pairs:
@@ -123,13 +124,13 @@ def plane_block(spec: dict, ctx, forced=(), points=()):
     def start(solution, s_values):
         return plane_start(cm, robot, setup, pairs, solution, s_values)
 
-    key = content_hash(robot.name, *names, f"{beta:.6g}", str(spec.get("curvature", True)),
+    key = content_hash(robot.name, *names, f"{beta:.6g}", str(collision_option(spec, "curvature")),
                        *(cm.bodies[q].vertices.tobytes() for p in pairs for q in p), "planes-hulls",
                        length=12)
     assert len(lb) == n_rows
     return Block(name=spec.get("name") or "self_collision", family="self_collision", expr=expr,
                  lb=lb, ub=ub, limit=limit, labels=labels, separate=True,
-                 curvature=bool(spec.get("curvature", True)), key=key,
+                 curvature=bool(collision_option(spec, "curvature")), key=key,
                  points=tuple(points),
                  n_aux=VARS_PER_PAIR * len(pairs),
                  aux_lb=np.full(VARS_PER_PAIR * len(pairs), -1.0),

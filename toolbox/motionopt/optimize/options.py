@@ -10,5 +10,10 @@ rules, re-exported here so the schema asks one module).
 from .ipopt_options import LINEAR_SOLVERS, check_option  # noqa: F401 (the schema's rules)
 
 HESSIANS = ("exact", "gauss-newton", "exact-constraints", "limited-memory")
+DEFAULT_HESSIAN = HESSIANS[0]
 GUESSES = ("straight_line", "kinematic")
 DEFAULT_GUESS = GUESSES[0]  # the earlier behaviour: out of the point hash (study.schema.LATER_OPTIONS)
+
+# a solved posture (the schema's `postures:` entries, optimize/posture.py)
+POSTURE = {"torque_scale": 0.8}  # static torques within this fraction of u_max
+POSTURE_TARGET = {"axes": "xyz"}

@@ -14,6 +14,8 @@ import copy
 import numpy as np
 
 from ..core.errors import FieldError
+from ..problem.options import option
+from .options import POSTURE, POSTURE_TARGET
 
 
 def posture_study(config: dict, name: str) -> dict:
@@ -29,7 +31,7 @@ def posture_study(config: dict, name: str) -> dict:
         [{"type": "joint_limits", "name": "joint_limits"}]
     constraints = copy.deepcopy(constraints)
     constraints.append({"type": "torque_limits", "name": "static_torques",
-                        "scale": float(spec.get("torque_scale", 0.8))})
+                        "scale": float(option(spec, POSTURE, "torque_scale"))})
     stability = [c for c in config.get("constraints") or [] if c["type"] == "contact_stability"]
     cs = copy.deepcopy(stability[0]) if stability else {"type": "contact_stability", "name": "contact_stability"}
     cs["contacts"] = None
@@ -43,7 +45,7 @@ def posture_study(config: dict, name: str) -> dict:
         if target.get("position") is not None:
             constraints.append({"type": "body_position", "name": f"target_{k}_position",
                                 "frame": target["frame"], "at": [0.0], "position": list(target["position"]),
-                                "axes": target.get("axes", "xyz")})
+                                "axes": option(target, POSTURE_TARGET, "axes")})
         if target.get("orientation") is not None:
             constraints.append({"type": "body_orientation", "name": f"target_{k}_orientation",
                                 "frame": target["frame"], "at": [0.0],

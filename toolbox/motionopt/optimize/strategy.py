@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from .continuation import Solves, continuation, friction_schedule, relinearize, relinearize_x
-from .options import DEFAULT_GUESS
+from ..problem.options import DISCRETIZATION, REFINEMENT, option
+from .options import DEFAULT_GUESS, DEFAULT_HESSIAN
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,14 +40,14 @@ def plan(problem, solver: dict, disc: dict) -> str:
     """What the optimization will do, in one line (the 'solve' phase's announcement)."""
     schedule = friction_schedule(problem)
     stages = [f"c_r={c:g}" for c in schedule] + ([f"c_r={problem.setup.c_r:g}"] if schedule else [])
-    refine = disc.get("refinement") or {}
+    refine = disc.get("refinement")
     what = (f"{len(stages)} friction stages ({', then '.join(stages)}), each warm from the previous"
             if schedule else "one IPOPT solve")
     if solver.get("guess", DEFAULT_GUESS) == "kinematic":
         what = "a kinematic guess (kinematic rows only), then " + what
-    if refine.get("enabled", True):
-        what += f"; then up to {int(refine.get('max_rounds', 3))} refinement rounds while the dense check fails"
-    hessian = solver.get("hessian", "gauss-newton")
+    if option(refine, REFINEMENT, "enabled"):
+        what += f"; then up to {int(option(refine, REFINEMENT, 'max_rounds'))} refinement rounds while the dense check fails"
+    hessian = solver.get("hessian", DEFAULT_HESSIAN)
     return f"{what} ({hessian} Hessian, {'compiled' if solver.get('compile') else 'interpreted'} functions)"
 
 
@@ -97,13 +98,13 @@ def refinement_rounds(problem, s_con, solves: Solves, disc: dict, *, x, stage, l
     refinement rounds while it converges, the dense check fails and a round adds something."""
     from ..core.phases import announce
 
-    refine = disc.get("refinement") or {}
-    tol = float(refine.get("tolerance", 0.01))
+    refine = disc.get("refinement")
+    tol = float(option(refine, REFINEMENT, "tolerance"))
     extra: dict = {}  # term name -> refinement points (off s_con) of that term
     forced: list = []  # collision pairs the dense check found too close (names)
     rounds, previous = 0, None
     while True:
-        warm = ((previous[0] if refine.get("warm_start", True) else None) if previous is not None
+        warm = ((previous[0] if option(refine, REFINEMENT, "warm_start") else None) if previous is not None
                 else stage)
         out = solves(problem, s_con, x0=x, label=f"[round {rounds}] " if rounds else label,
                      extra_points=extra or None, warm=warm)
@@ -120,9 +121,9 @@ def refinement_rounds(problem, s_con, solves: Solves, disc: dict, *, x, stage, l
         # linearized about this one
         new_pairs = sorted(set(ver.too_close_pairs) - set(forced))
         forced = sorted(set(forced) | set(ver.too_close_pairs))
-        if (not refine.get("enabled", True) or not out.converged
+        if (not option(refine, REFINEMENT, "enabled") or not out.converged
                 or ver.max_violation <= tol
-                or rounds >= int(refine.get("max_rounds", 3))):
+                or rounds >= int(option(refine, REFINEMENT, "max_rounds"))):
             return Optimized(out, ver, rounds, s_con, problem)
         new = refinement_points(problem, ver, s_con, extra, tol)
         if not new and not new_pairs and not ver.stale_linearization:
@@ -153,7 +154,7 @@ def dense_check(problem, out, s_con, disc: dict, tol: float, solves: Solves):
     from ..verify.options import DenseCheck
     from ..verify.stage import verify_stage
 
-    check = DenseCheck(int(disc.get("dense_factor", 10)), tol)
+    check = DenseCheck(int(option(disc, DISCRETIZATION, "dense_factor")), tol)
     return verify_stage(problem, out, s_con, check, phases=solves.phases, progress=solves.progress,
                         dyn_function=solves.cache.get("dyn"))
 

@@ -22,6 +22,7 @@ from .carried import _carried_object, _check_final_grasp
 from .closures import _closed_arms, _closed_legs
 from .context import _Context
 from .layout import Layout, build_layout
+from .options import DISCRETIZATION, FRICTION, MOTION, option, term_option
 from .phases import contact_phases, phase_placements, time_bounds, wrench_zero
 from .postures import (_check_end_postures, _final_posture, _initial_posture, _joint_lookup, _level,
                        _motion_contacts)
@@ -65,18 +66,18 @@ def build_problem(config: dict, *, base_dir: Path | None = None,
     q_init, placements = _initial_posture(robot, motion, contacts, joint_of)
     phases = contact_phases(motion)  # None: one set of supports (motion.contacts)
     placements = phase_placements(robot, phases, placements, _level)
-    final_spec = motion.get("final_posture", "initial")
+    final_spec = option(motion, MOTION, "final_posture")
     q_final = _final_posture(robot, final_spec, contacts, placements, q_init, joint_of)
     fixed = _fixed_joints(robot, motion, q_init, joint_of)
     setup, object_meta = _motion_setup(config, robot, contacts, placements, fixed, q_init, q_final,
                                        final_spec, phases)
     robot = setup.robot  # the robot carrying the study's object, if any
 
-    spline = BSpline(int(disc.get("degree", 3)), int(disc["coefficients"]))
+    spline = BSpline(int(option(disc, DISCRETIZATION, "degree")), int(disc["coefficients"]))
     wrench_spline = BSpline(spline.degree, spline.n) if setup.wrench_names else None
     layout = _motion_layout(motion, setup, spline, wrench_spline, q_init, q_final, final_spec, fixed)
 
-    ctx = _Context(robot, setup, bool(disc.get("convex_hull_limits", True)), q_init, q_final, config)
+    ctx = _Context(robot, setup, bool(option(disc, DISCRETIZATION, "convex_hull_limits")), q_init, q_final, config)
     terms = _terms(config, ctx)
     lo, hi = ctx.joint_bounds
     _check_end_postures(robot, q_init, q_final, final_spec, lo, hi)
@@ -105,19 +106,19 @@ def _motion_setup(config: dict, robot: RobotModel, contacts: list, placements: d
     extra = tuple(contacts[1:] if robot.floating_base else contacts)
     closable = tuple(c for c in extra if phases is None or c not in phases.phased)
     closed_legs = _closed_legs(robot, contacts[0] if contacts else None, closable,
-                               motion.get("closure", "auto"), fixed)
+                               option(motion, MOTION, "closure"), fixed)
     object_meta = None
     if motion.get("object"):
         robot, object_meta = _carried_object(robot, motion["object"], q_init)
     closed_arms = _closed_arms(robot, contacts[0] if contacts else None, fixed, closed_legs, q_init)
     if closed_arms and final_spec not in ("initial", "free"):
         _check_final_grasp(robot, q_final)
-    friction = config.get("friction") or {}
+    friction = config.get("friction")
     setup = MotionSetup(robot=robot, support=contacts[0] if (contacts and robot.floating_base) else None,
                         extra_contacts=extra, closed_legs=closed_legs, closed_arms=closed_arms,
                         support_placement=placements.get(contacts[0]) if contacts else None,
-                        contact_placements=placements, friction=bool(friction.get("enabled", True)),
-                        c_r=float(friction.get("c_r", 100.0)),
+                        contact_placements=placements, friction=bool(option(friction, FRICTION, "enabled")),
+                        c_r=float(option(friction, FRICTION, "c_r")),
                         wrench_scale=float(robot.total_mass * 9.81), phases=phases)
     return setup, object_meta
 
@@ -127,17 +128,18 @@ def _motion_layout(motion: dict, setup: MotionSetup, spline: BSpline, wrench_spl
     """The decision layout: end postures fixed, tied or free, rest orders, fixed and driven joints,
     wrench coefficients, free time."""
     robot = setup.robot
-    free_initial = bool(motion.get("free_initial", False))
+    free_initial = bool(option(motion, MOTION, "free_initial"))
     return build_layout(
         spline.n, spline.degree, robot.joint_names,
         initial=None if free_initial else q_init[robot.q_index],
         final=("initial" if final_spec == "initial" else None if final_spec == "free"
                else q_final[robot.q_index]),
-        rest_start=bool(motion.get("rest_start", True)), rest_end=bool(motion.get("rest_end", True)),
+        rest_start=bool(option(motion, MOTION, "rest_start")),
+        rest_end=bool(option(motion, MOTION, "rest_end")),
         fixed=fixed, wrench_contacts=setup.wrench_names,
         n_wrench_coef=wrench_spline.n if wrench_spline else 0,
-        free_time=bool(motion.get("free_time", False)),
-        rest_order=int(motion.get("rest_order", 2)),
+        free_time=bool(option(motion, MOTION, "free_time")),
+        rest_order=int(option(motion, MOTION, "rest_order")),
         wrench_scale=setup.wrench_scale,
         driven={d: float(q_init[robot.q_index[d]]) for d in setup.driven_dofs},
         wrench_zero=wrench_zero(setup, spline.degree, wrench_spline.n if wrench_spline else 0),
@@ -154,11 +156,11 @@ def _terms(config: dict, ctx) -> Terms:
             raise FieldError(("criteria", k, "type"), _unknown(kind, CRITERIA, "criterion"))
         CRITERIA[kind](spec, ctx, ("criteria", k), terms)
     for k, spec in enumerate(config.get("constraints") or []):
-        if not spec.get("enabled", True):
-            continue
         kind = spec.get("type")
         if kind not in CONSTRAINTS:
             raise FieldError(("constraints", k, "type"), _unknown(kind, CONSTRAINTS, "constraint"))
+        if not term_option(spec, "enabled"):
+            continue
         CONSTRAINTS[kind](spec, ctx, ("constraints", k), terms)
     closure_blocks(ctx, terms)
     if not (terms.integrands or terms.endpoints or terms.time_costs):

@@ -9,6 +9,8 @@ from typing import Annotated, Literal, Optional
 
 from pydantic import AfterValidator, Field, field_validator, model_validator
 
+from ..optimize.options import POSTURE, POSTURE_TARGET
+from ..problem.options import DISCRETIZATION, FRICTION, MOTION, REFINEMENT
 from .phases import Phase, phases_problem
 from .values import (Bool, FixedValue, FrozenDict, Int, Map, Model, Name, NonNegative, Positive, PostureRef,
                      Vec3, _contacts_once, field_error)
@@ -87,22 +89,22 @@ class CarriedObject(Model):
 
 class Motion(Model):
     duration: Positive
-    free_time: Bool = False
+    free_time: Bool = MOTION["free_time"]
     duration_bounds: Optional[tuple[Positive, Positive]] = None
     contacts: tuple[Name, ...] = ()
     initial_posture: PostureRef
-    free_initial: Bool = False      # optimise the initial posture (initial_posture is then the guess)
-    final_posture: PostureRef = "free"
-    rest_start: Bool = True
-    rest_end: Bool = True
-    rest_order: Annotated[Int, Field(ge=1, le=2)] = 2   # 1: zero velocity; 2: zero velocity and acceleration
+    free_initial: Bool = MOTION["free_initial"]      # optimise the initial posture (initial_posture is then the guess)
+    final_posture: PostureRef = MOTION["final_posture"]
+    rest_start: Bool = MOTION["rest_start"]
+    rest_end: Bool = MOTION["rest_end"]
+    rest_order: Annotated[Int, Field(ge=1, le=2)] = MOTION["rest_order"]   # 1: zero velocity; 2: zero velocity and acceleration
     extra_masses: tuple[ExtraMass, ...] = ()
     object: Optional[CarriedObject] = None
     fixed_joints: Map(FixedValue) = Field(default_factory=lambda: FrozenDict())
     # how further contacts stay on the ground: "ik" computes the closing leg's joints in closed
     # form from the base (exact everywhere, no equality rows), "equality" adds closure equalities
     # at the constraint points, "auto" uses ik where the leg's geometry allows it
-    closure: Literal["auto", "ik", "equality"] = "auto"
+    closure: Literal["auto", "ik", "equality"] = MOTION["closure"]
     # a contact sequence instead of `contacts` (study.phases): left out of the point hash when
     # unset (schema.LATER_OPTIONS), so single-phase studies keep their identity
     phases: Optional[tuple[Phase, ...]] = None
@@ -142,19 +144,19 @@ class Motion(Model):
 
 
 class Refinement(Model):
-    enabled: Bool = True
-    tolerance: Positive = 0.01
-    max_rounds: Annotated[Int, Field(ge=0)] = 3
-    warm_start: Bool = True   # a round starts from the last one's x and multipliers
+    enabled: Bool = REFINEMENT["enabled"]
+    tolerance: Positive = REFINEMENT["tolerance"]
+    max_rounds: Annotated[Int, Field(ge=0)] = REFINEMENT["max_rounds"]
+    warm_start: Bool = REFINEMENT["warm_start"]   # a round starts from the last one's x and multipliers
 
 
 class Discretization(Model):
-    degree: Annotated[Int, Field(ge=1)] = 3
-    coefficients: Annotated[Int, Field(ge=2)] = 9
-    integration_points: Annotated[Int, Field(ge=2)] = 61
-    constraint_points: Annotated[Int, Field(ge=2)] = 13
-    dense_factor: Annotated[Int, Field(ge=1)] = 10
-    convex_hull_limits: Bool = True
+    degree: Annotated[Int, Field(ge=1)] = DISCRETIZATION["degree"]
+    coefficients: Annotated[Int, Field(ge=2)] = DISCRETIZATION["coefficients"]
+    integration_points: Annotated[Int, Field(ge=2)] = DISCRETIZATION["integration_points"]
+    constraint_points: Annotated[Int, Field(ge=2)] = DISCRETIZATION["constraint_points"]
+    dense_factor: Annotated[Int, Field(ge=1)] = DISCRETIZATION["dense_factor"]
+    convex_hull_limits: Bool = DISCRETIZATION["convex_hull_limits"]
     refinement: Refinement = Refinement()
 
     @model_validator(mode="after")
@@ -166,8 +168,8 @@ class Discretization(Model):
 
 
 class Friction(Model):
-    enabled: Bool = True
-    c_r: Positive = 100.0
+    enabled: Bool = FRICTION["enabled"]
+    c_r: Positive = FRICTION["c_r"]
     continuation: tuple[Positive, ...] = ()
 
     @model_validator(mode="after")
@@ -191,7 +193,7 @@ class PostureTarget(Model):
 
     frame: Name
     position: Optional[Vec3] = None
-    axes: Name = "xyz"
+    axes: Name = POSTURE_TARGET["axes"]
     orientation: Optional[Vec3] = None  # roll, pitch, yaw [rad]
 
 
@@ -204,4 +206,4 @@ class SolvedPosture(Model):
     contacts: Optional[tuple[Name, ...]] = None  # default: motion.contacts
     targets: tuple[PostureTarget, ...] = ()
     fixed_joints: Map(FixedValue) = Field(default_factory=lambda: FrozenDict())
-    torque_scale: Positive = 0.8  # static torques within this fraction of u_max
+    torque_scale: Positive = POSTURE["torque_scale"]  # static torques within this fraction of u_max

@@ -14,7 +14,7 @@ from pydantic import AfterValidator, Field, model_validator
 # the choices of the enumerated fields come from the modules that use them (light ones: no casadi,
 # no MuJoCo), so a value added there is accepted here
 from ..export.options import FORMATS as EXPORT_FORMATS
-from ..optimize.options import DEFAULT_GUESS, GUESSES, HESSIANS, LINEAR_SOLVERS
+from ..optimize.options import DEFAULT_GUESS, DEFAULT_HESSIAN, GUESSES, HESSIANS, LINEAR_SOLVERS
 from ..simulate.choices import COLLISION_MODES, FRICTION_MODELS, GROUND_PRESETS, SOURCES
 from .values import (Bool, Fraction, FrozenDict, Int, Map, Model, Name, NonNegative, Positive, Scalar,
                      field_error)
@@ -34,7 +34,7 @@ def _ipopt_options(options):
 
 
 class Solver(Model):
-    hessian: Literal[HESSIANS] = "exact"
+    hessian: Literal[HESSIANS] = DEFAULT_HESSIAN
     tol: Positive = 1.0e-6
     max_iter: Annotated[Int, Field(ge=0, le=2**31 - 1)] = 500  # IPOPT's integer range
     linear_solver: Literal[LINEAR_SOLVERS] = "mumps"

@@ -10,7 +10,9 @@ from typing import Annotated, Literal, Optional, Union
 
 from pydantic import Field, Tag, field_validator, model_validator
 
-from .values import (GRID_FACTOR, At, Bool, Direction, Fraction, FrozenDict, GridFactor, Map, Model,
+from ..geometry.options import SELF_COLLISION
+from ..problem.options import CONSTRAINT, CRITERION, TERMS
+from .values import (At, Bool, Direction, Fraction, FrozenDict, GridFactor, Map, Model,
                      Name, NonNegative, Number, Positive, Vec3, _choice, _contacts_once, _is_seq,
                      _is_str, field_error)
 
@@ -31,13 +33,13 @@ class Term(Model):
 
 
 class Criterion(Term):
-    weight: NonNegative = 1.0
+    weight: NonNegative = CRITERION["weight"]
 
 
 class EnergyCriterion(Criterion):
     type: Literal["energy"]
-    power: Literal["signed", "positive"] = "signed"
-    positive_smoothing: Positive = 1.0
+    power: Literal["signed", "positive"] = TERMS["energy"]["power"]
+    positive_smoothing: Positive = TERMS["energy"]["positive_smoothing"]
 
 
 class TimeCriterion(Criterion):
@@ -48,7 +50,7 @@ class BodySpeedCriterion(Criterion):
     type: Literal["body_speed"]
     frame: Name
     direction: Direction
-    at: Fraction = 0.5
+    at: Fraction = TERMS["body_speed"]["at"]
 
 
 class RegularizationCriterion(Criterion):
@@ -72,12 +74,12 @@ CriterionSpec = Annotated[
 
 
 class Constraint(Term):
-    enabled: Bool = True
+    enabled: Bool = CONSTRAINT["enabled"]
 
 
 class JointLimitsConstraint(Constraint):
     type: Literal["joint_limits"]
-    margin: NonNegative = 0.0
+    margin: NonNegative = TERMS["joint_limits"]["margin"]
     overrides: Map(tuple[Optional[Number], Optional[Number]]) = Field(default_factory=lambda: FrozenDict())
 
     @model_validator(mode="after")
@@ -91,25 +93,25 @@ class JointLimitsConstraint(Constraint):
 
 class SpeedLimitsConstraint(Constraint):
     type: Literal["speed_limits"]
-    scale: Positive = 1.0
+    scale: Positive = TERMS["speed_limits"]["scale"]
 
 
 class VoltageLimitsConstraint(Constraint):
     type: Literal["voltage_limits"]
-    scale: Positive = 1.0
+    scale: Positive = TERMS["voltage_limits"]["scale"]
 
 
 class TorqueLimitsConstraint(Constraint):
     type: Literal["torque_limits"]
-    scale: Positive = 1.0
+    scale: Positive = TERMS["torque_limits"]["scale"]
 
 
 class ContactStabilityConstraint(Constraint):
     type: Literal["contact_stability"]
     contacts: Optional[tuple[Name, ...]] = None
-    fz_min: NonNegative = 1.0
+    fz_min: NonNegative = TERMS["contact_stability"]["fz_min"]
     mu: Optional[Positive] = None
-    sole_scale: Annotated[float, Field(strict=True, gt=0, le=1, allow_inf_nan=False)] = 1.0  # CoP margin
+    sole_scale: Annotated[float, Field(strict=True, gt=0, le=1, allow_inf_nan=False)] = TERMS["contact_stability"]["sole_scale"]  # CoP margin
 
     @model_validator(mode="after")
     def _check(self):
@@ -125,7 +127,7 @@ class BodyPositionConstraint(Constraint):
         Union[Annotated[Vec3, Tag("vector")], Annotated[Literal["initial", "final"], Tag("keyword")]],
         _choice({"vector": _is_seq, "keyword": _is_str}, "expected [x, y, z], 'initial' or 'final'"),
     ]
-    axes: Name = "xyz"
+    axes: Name = TERMS["body_position"]["axes"]
 
     @field_validator("axes")
     @classmethod
@@ -140,15 +142,15 @@ class HalfPlaneConstraint(Constraint):
     frame: Name
     normal: Direction
     point: Vec3
-    relative_to: Name = "world"
-    grid_factor: GridFactor = GRID_FACTOR
+    relative_to: Name = TERMS["half_plane"]["relative_to"]
+    grid_factor: GridFactor = TERMS["half_plane"]["grid_factor"]
 
 
 class BodyVelocityConstraint(Constraint):
     type: Literal["body_velocity"]
     frame: Name
     direction: Direction
-    at: Fraction = 0.5
+    at: Fraction = TERMS["body_velocity"]["at"]
     min: Number
 
 
@@ -159,7 +161,7 @@ class BodyOrientationConstraint(Constraint):
     orientation: Annotated[
         Union[Annotated[Literal["initial", "final"], Tag("keyword")], Annotated[Vec3, Tag("rpy")]],
         _choice({"keyword": _is_str, "rpy": _is_seq}, "expected 'initial', 'final' or [roll, pitch, yaw]"),
-    ] = "initial"
+    ] = TERMS["body_orientation"]["orientation"]
 
 
 class ComOverSupportConstraint(Constraint):
@@ -175,16 +177,16 @@ class SelfCollisionConstraint(Constraint):
     """Distances between the robot's own bodies (hulls of its URDF collision shapes) >= margin."""
 
     type: Literal["self_collision"]
-    margin: Clearance = 0.005          # m
-    activation: NonNegative = 0.03     # m: pairs closer than margin + activation get rows
+    margin: Clearance = SELF_COLLISION["margin"]          # m
+    activation: NonNegative = SELF_COLLISION["activation"]     # m: pairs closer than margin + activation get rows
     # m: soft minimum over support vertices, conservative by up to log(16) smoothing; below a
     # micrometre its curvature (1 / smoothing) swamps the Hessian, above 5 cm it asks for 14 cm more
-    smoothing: Annotated[float, Field(strict=True, ge=1e-6, le=0.05, allow_inf_nan=False)] = 0.001
-    curvature: Bool = True             # the rows' second derivatives in the Hessian (off: IPOPT stalls, docs/performance.md)
+    smoothing: Annotated[float, Field(strict=True, ge=1e-6, le=0.05, allow_inf_nan=False)] = SELF_COLLISION["smoothing"]
+    curvature: Bool = SELF_COLLISION["curvature"]             # the rows' second derivatives in the Hessian (off: IPOPT stalls, docs/performance.md)
     # planes: separating planes as variables, one structure for the whole optimization;
     # linearized: planes fixed per solve about the last iterate (geometry/constraint.py)
-    rows: Literal["planes", "linearized"] = "planes"
-    grid_factor: GridFactor = 1        # planes: also hold on a fixed grid this many times finer
+    rows: Literal["planes", "linearized"] = SELF_COLLISION["rows"]
+    grid_factor: GridFactor = SELF_COLLISION["grid_factor"]        # planes: also hold on a fixed grid this many times finer
 
 
 class GroundClearanceConstraint(Constraint):
@@ -192,9 +194,9 @@ class GroundClearanceConstraint(Constraint):
 
     type: Literal["ground_clearance"]
     contacts: Optional[tuple[Name, ...]] = None   # default: the robot's contacts not in motion.contacts
-    margin: Clearance = 0.005          # m above the ground
-    ramp: Fraction = 0.2               # fraction of T over which the margin grows (cubically) from a placement
-    grid_factor: GridFactor = GRID_FACTOR
+    margin: Clearance = TERMS["ground_clearance"]["margin"]          # m above the ground
+    ramp: Fraction = TERMS["ground_clearance"]["ramp"]               # fraction of T over which the margin grows (cubically) from a placement
+    grid_factor: GridFactor = TERMS["ground_clearance"]["grid_factor"]
 
     @model_validator(mode="after")
     def _check(self):
@@ -206,8 +208,8 @@ class RestContactsConstraint(Constraint):
     """At rest instants: small internal contact forces and a CoP margin for the stabilizer."""
 
     type: Literal["rest_contacts"]
-    tangential_ratio: Fraction = 0.1   # |f_t| <= ratio f_n at each contact (two or more contacts)
-    cop_margin: Annotated[float, Field(strict=True, ge=0, lt=1, allow_inf_nan=False)] = 0.2
+    tangential_ratio: Fraction = TERMS["rest_contacts"]["tangential_ratio"]   # |f_t| <= ratio f_n at each contact (two or more contacts)
+    cop_margin: Annotated[float, Field(strict=True, ge=0, lt=1, allow_inf_nan=False)] = TERMS["rest_contacts"]["cop_margin"]
 
 
 # Families every study gets unless it lists them (a user switches one off with enabled: false):

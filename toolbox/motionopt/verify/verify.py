@@ -17,6 +17,7 @@ import numpy as np
 
 from ..physics.numeric import close_chains, friction_torque, support_base_state, support_wrench
 from .phases import contact_drift, phase_report
+from ..problem.options import MOTION, option
 from ..problem.build import MotionProblem
 from ..motion.solution import Solution
 from .options import DenseCheck
@@ -204,10 +205,10 @@ def rest_state(problem: MotionProblem, sol: Solution) -> dict:
     """At the instants the motion is at rest ("start", "end"), per contact: the tangential force
     over the normal force and the CoP's distance to the nearest sole edge over that axis'
     half-extent (1: at the centre, 0: on the edge). Pinocchio numbers."""
-    motion = problem.config.get("motion") or {}
+    motion = problem.config.get("motion")
     out = {}
-    for label, s, on in (("start", 0.0, motion.get("rest_start", True)), ("end", 1.0, motion.get("rest_end", True))):
-        if not on or not problem.setup.contacts or not problem.robot.floating_base:
+    for label, s, key in (("start", 0.0, "rest_start"), ("end", 1.0, "rest_end")):
+        if not option(motion, MOTION, key) or not problem.setup.contacts or not problem.robot.floating_base:
             continue
         pt = PointNumeric(problem, sol, s * sol.T)
         entry = {}

@@ -8,6 +8,7 @@ import numpy as np
 
 from ...core.errors import FieldError
 from ...motion.rows import _fine_points
+from ..options import term_option
 from .base import INF, Block, _instants, _name, _vec3, constraint
 
 
@@ -24,7 +25,7 @@ def _target_position(spec, ctx, path, fid, key="position"):
 def _body_position(spec, ctx, path, terms):
     fid = ctx.frame(spec["frame"], path + ("frame",))
     target = _target_position(spec, ctx, path, fid)
-    axes = spec.get("axes", "xyz")
+    axes = term_option(spec, "axes")
     idx = ["xyz".index(a) for a in axes]
     sel = ca.DM(np.eye(3)[idx])
     terms.blocks.append(Block(_name(spec), "body_position",
@@ -40,7 +41,7 @@ def _half_plane(spec, ctx, path, terms):
     n = _vec3(spec, "normal", path)
     n = n / np.linalg.norm(n)
     point = _vec3(spec, "point", path)
-    rel = spec.get("relative_to", "world")
+    rel = term_option(spec, "relative_to")
     if rel == "world":
         expr = lambda pt: ca.dot(ca.DM(n), pt.frame_placement(fid)[1] - ca.DM(point))  # noqa: E731
     else:
@@ -78,7 +79,7 @@ def _body_orientation(spec, ctx, path, terms):
     """Eq. 7: the body axes projected on the target's planes give three zero angles (atan2 form,
     so the solution is unique)."""
     fid = ctx.frame(spec["frame"], path + ("frame",))
-    value = spec.get("orientation", "initial")
+    value = term_option(spec, "orientation")
     if isinstance(value, str):
         if value not in ("initial", "final"):
             raise FieldError(path + ("orientation",), "expected [roll, pitch, yaw], 'initial' or 'final'")

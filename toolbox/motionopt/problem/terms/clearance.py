@@ -9,6 +9,7 @@ import numpy as np
 from ...core.errors import FieldError
 from ...model.robot import Sole
 from ...motion.rows import _fine_points, placement_instants
+from ..options import term_option
 from .base import INF, Block, _name, constraint
 from .switches import swing_of
 
@@ -24,7 +25,7 @@ def _self_collision(spec, ctx, path, terms):
         terms.notes.append(f"{_name(spec)}: robot '{ctx.robot.name}' has no collision shapes in its "
                            "URDF: self-collision is not constrained")
         return
-    if spec.get("rows", "planes") == "planes":
+    if term_option(spec, "rows") == "planes":
         from ...geometry.planes import plane_block
 
         block = plane_block(spec, ctx, forced=ctx.forced_pairs, points=_fine_points(spec, ctx, 1))
@@ -68,8 +69,8 @@ def _ground_clearance(spec, ctx, path, terms):
     if not names:
         terms.notes.append(f"{_name(spec)}: no contact of the robot swings in this motion")
         return
-    margin = float(spec.get("margin", 0.005))
-    ramp = float(spec.get("ramp", 0.2))
+    margin = float(term_option(spec, "margin"))
+    ramp = float(term_option(spec, "ramp"))
     for k, cname in enumerate(names):
         if cname not in robot.contacts:
             from ...core.errors import did_you_mean

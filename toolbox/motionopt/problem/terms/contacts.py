@@ -7,6 +7,7 @@ import casadi as ca
 import numpy as np
 
 from ...core.errors import FieldError
+from ..options import term_option
 from .base import INF, Block, Terms, _name, constraint
 from .switches import closure_band, phased_stability, stance_window, switch_blocks
 
@@ -15,7 +16,7 @@ from .switches import closure_band, phased_stability, stance_window, switch_bloc
 def _contact_stability(spec, ctx, path, terms):
     """Eq. 6 per contact: friction cone (squared form), no take-off (fz >= fz_min), CoP in the sole."""
     names = spec.get("contacts") or list(ctx.setup.contacts)
-    fz_min = float(spec.get("fz_min", 1.0))
+    fz_min = float(term_option(spec, "fz_min"))
     weight = ctx.robot.total_mass * 9.81
     for k, cname in enumerate(names):
         if cname not in ctx.setup.contacts:
@@ -26,7 +27,7 @@ def _contact_stability(spec, ctx, path, terms):
         sole = contact.sole
         # a margin for the stabilizer (and for the refinement tolerance between points): the CoP
         # stays in the sole rectangle scaled by sole_scale about the sole frame's origin
-        scale = float(spec.get("sole_scale", 1.0))
+        scale = float(term_option(spec, "sole_scale"))
         edges = tuple(scale * e for e in (sole.x_pos, sole.x_neg, sole.y_pos, sole.y_neg))
 
         def rows(pt, c=cname, mu=mu, z=sole.z_surf, edges=edges):

@@ -7,6 +7,7 @@ import casadi as ca
 import numpy as np
 
 from ...core.errors import FieldError
+from ..options import term_option
 from .base import Block, CoefficientBounds, _name, constraint
 
 
@@ -14,7 +15,7 @@ from .base import Block, CoefficientBounds, _name, constraint
 def _joint_limits(spec, ctx, path, terms):
     robot = ctx.robot
     lo, hi = robot.lower.copy(), robot.upper.copy()
-    margin = float(spec.get("margin", 0.0))
+    margin = float(term_option(spec, "margin"))
     lo, hi = lo + margin, hi - margin
     for jname, bounds in (spec.get("overrides") or {}).items():
         j = ctx.joint(jname, path + ("overrides", jname))
@@ -63,7 +64,7 @@ def _driven_rows(ctx, terms, name, family, expr, lo, hi, limit):
 
 @constraint("speed_limits")
 def _speed_limits(spec, ctx, path, terms):
-    qd_max = ctx.robot.actuators.qd_max * float(spec.get("scale", 1.0))
+    qd_max = ctx.robot.actuators.qd_max * float(term_option(spec, "scale"))
     if ctx.convex_hull:
         terms.coefficient_bounds.append(CoefficientBounds(_name(spec), "speed_limits", 1, -qd_max, qd_max))
         _driven_rows(ctx, terms, _name(spec), "speed_limits", lambda pt: pt.qd, -qd_max, qd_max, qd_max)
@@ -76,7 +77,7 @@ def _speed_limits(spec, ctx, path, terms):
 def _voltage_limits(spec, ctx, path, terms):
     """Torque-speed line of a DC motor: -u_max <= u + u_max/qd_max qd <= u_max."""
     act = ctx.robot.actuators
-    scale = float(spec.get("scale", 1.0))
+    scale = float(term_option(spec, "scale"))
     u_max = act.u_max * scale
     slope = ca.DM(act.u_max / act.qd_max)
     terms.blocks.append(Block(_name(spec), "voltage_limits", lambda pt: pt.u + slope * pt.qd,
@@ -85,6 +86,6 @@ def _voltage_limits(spec, ctx, path, terms):
 
 @constraint("torque_limits")
 def _torque_limits(spec, ctx, path, terms):
-    u_max = ctx.robot.actuators.u_max * float(spec.get("scale", 1.0))
+    u_max = ctx.robot.actuators.u_max * float(term_option(spec, "scale"))
     terms.blocks.append(Block(_name(spec), "torque_limits", lambda pt: pt.u, -u_max, u_max, u_max,
                               labels=ctx.robot.joint_names))

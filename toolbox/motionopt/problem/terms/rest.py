@@ -6,6 +6,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..options import MOTION, option, term_option
 from .base import INF, Block, _name, constraint
 
 
@@ -15,16 +16,16 @@ def _rest_contacts(spec, ctx, path, terms):
     force within `tangential_ratio` of its normal force when two or more contacts share the load
     (the internal, self-cancelling part of the wrenches stays small), and every contact's CoP at
     least `cop_margin` of the sole's half-length (half-width) away from its edges."""
-    motion = ctx.config.get("motion") or {}
-    instants = [s for s, on in ((0.0, motion.get("rest_start", True)), (1.0, motion.get("rest_end", True))) if on]
+    motion = ctx.config.get("motion")
+    instants = [s for s, key in ((0.0, "rest_start"), (1.0, "rest_end")) if option(motion, MOTION, key)]
     # with contact phases: the contacts on the ground at every rest instant
     contacts = [c for c in ctx.setup.contacts if c not in ctx.setup.phased_contacts
                 or all(ctx.setup.phases.active(c, s) for s in instants)]
     if not instants or not contacts or not ctx.robot.floating_base:
         terms.notes.append(f"{_name(spec)}: the motion has no contact at rest (rest_start / rest_end)")
         return
-    ratio = float(spec.get("tangential_ratio", 0.1))
-    frac = float(spec.get("cop_margin", 0.2))
+    ratio = float(term_option(spec, "tangential_ratio"))
+    frac = float(term_option(spec, "cop_margin"))
     weight = ctx.robot.total_mass * 9.81
     shared = len(contacts) > 1
     margins = {s: frac for s in instants}
@@ -67,15 +68,16 @@ def _fixed_rest_margin(spec, ctx, cname: str, s: float, frac: float, terms) -> f
     initial posture it chose (free_initial), 0: the start's row holds the margin."""
     import pinocchio as pin
 
-    motion = ctx.config.get("motion") or {}
-    free_initial = bool(motion.get("free_initial"))
-    if s == 1.0 and free_initial and motion.get("final_posture") == "initial":
+    motion = ctx.config.get("motion")
+    free_initial = bool(option(motion, MOTION, "free_initial"))
+    final = option(motion, MOTION, "final_posture")
+    if s == 1.0 and free_initial and final == "initial":
         # it ends at rest in the posture it chose to start in, whose row (s = 0) asks the margin
         # of the same CoP, so this row only keeps it on the sole (asking the margin twice sent
         # the kick on another path: 180 instead of 128 first-stage iterations, its forearm into
         # the pelvis at the end)
         return 0.0
-    if (s == 0.0 and free_initial) or (s == 1.0 and motion.get("final_posture") == "free"):
+    if (s == 0.0 and free_initial) or (s == 1.0 and final == "free"):
         return frac
     q = ctx.initial_q if s == 0.0 else ctx.final_q
     model, data = ctx.robot.model, ctx.robot.model.createData()

@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from ...problem.phases import EPS
+from ..options import DISCRETIZATION, MOTION, option
 from .base import INF, Block
 
 
@@ -41,8 +42,8 @@ def closure_band(ctx, cname: str) -> tuple[np.ndarray, np.ndarray]:
 
 def span(ctx) -> float:
     """One knot span of the spline in s: the ramp of a phased contact's no-take-off row."""
-    disc = ctx.config.get("discretization") or {}
-    n, p = int(disc.get("coefficients", 9)), int(disc.get("degree", 3))
+    disc = ctx.config.get("discretization")
+    n, p = (int(option(disc, DISCRETIZATION, key)) for key in ("coefficients", "degree"))
     return 1.0 / (n - p)
 
 
@@ -100,9 +101,9 @@ def stance_window(ctx, cname: str):
     setup = ctx.setup
     if cname not in setup.phased_contacts:
         return None
-    motion = ctx.config.get("motion") or {}
-    start_fixed = not motion.get("free_initial", False)
-    final = motion.get("final_posture", "initial")
+    motion = ctx.config.get("motion")
+    start_fixed = not option(motion, MOTION, "free_initial")
+    final = option(motion, MOTION, "final_posture")
     end_fixed = final not in ("free", "initial") or (final == "initial" and start_fixed)
     out = []
     for lo, hi in setup.phases.stance(cname):
