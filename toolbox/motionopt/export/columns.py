@@ -13,9 +13,12 @@ Names (CSV header, JSON sidecar, and -- with '.' for ':' -- the FMU variables):
     cop:<contact>:x y z                 centre of pressure, world [m]
     com:x y z   zmp:x y z               centre of mass, zero-moment point, world [m]
     contact:<contact>                   1 on the ground, 0 in the air (`contacts.contact_states`) [1]
+    grasp:<hand>:fx fy fz mx my mz      wrench a carried object applies to a second holding hand,
+                                        in that hand's frame [N, N.m] (the first hand, which
+                                        carries the object's body, receives its opposite)
 
-The contact-state columns come last, one per wrench contact, so older readers that index columns
-by position keep theirs.
+The contact-state columns, then the grasp wrenches, come last, so older readers that index
+columns by position keep theirs.
 
 Joint units are "rad" (revolute) unless `joint_units` or `reference.meta["joint_units"]` say "m".
 """
@@ -110,11 +113,25 @@ def table_columns(reference, joint_units: dict[str, str]) -> list[Column]:
         for i, s in enumerate(XYZ):
             cols.append(Column(f"{fld}:{s}", "m", fld, None, i))
     cols += [Column(f"contact:{c}", "1", "contact", c, 0) for c in reference.wrenches]
+    for g in reference.grasp:
+        hand = grasp_hand(g)
+        cols += [Column(f"grasp:{hand}:{s}", "N" if i < 3 else "N.m", "grasp", g, i)
+                 for i, s in enumerate(WRENCH)]
     names = [c.name for c in cols]
     if len(set(names)) != len(names):
         dup = sorted({n for n in names if names.count(n) > 1})
         raise UserError(f"duplicate column names: {', '.join(dup)}", field="joint_names")
     return cols
+
+
+def grasp_hand(name: str) -> str:
+    """The hand frame of a grasp wrench's name ('grasp:<hand>', `physics.numeric`'s names)."""
+    prefix, sep, hand = name.partition(":")
+    if prefix != "grasp" or not sep:
+        raise UserError(f"grasp wrench {name!r} cannot be exported: expected a name 'grasp:<hand>'",
+                        field="grasp")
+    check_name(hand, "grasp hand")
+    return hand
 
 
 def column_values(reference, column: Column) -> np.ndarray:
@@ -171,6 +188,11 @@ def parse_header(names: list[str], source: str) -> tuple[list[Column], tuple[str
             cols.append(Column(name, "", "wrenches" if prefix == "f" else "cop", contact, subs.index(comp)))
         elif prefix == "contact":
             cols.append(Column(name, "", "contact", rest, 0))
+        elif prefix == "grasp":
+            hand, sep2, comp = rest.rpartition(":")
+            if not sep2 or not hand or comp not in WRENCH:
+                raise UserError(f"unknown column {name!r}", source=source, field="header")
+            cols.append(Column(name, "", "grasp", f"grasp:{hand}", WRENCH.index(comp)))
         else:
             raise UserError(f"unknown column {name!r}", source=source, field="header")
     order = tuple(joints["q"])

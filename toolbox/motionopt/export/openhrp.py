@@ -19,7 +19,10 @@ acceleration, which we do not write), other players do. `<base>.contacts` (issue
 record layout, `time s_1 .. s_k`, one contact state per contact of `.wrenches` in the same order
 (1 on the ground, 0 in the air, `contacts.contact_states`): an extra file rather than more
 columns in `.wrenches`, so the force-sensor file keeps its 6-per-sensor width; the upstream
-loadPattern does not read it either. The sidecar carries the phases and switch instants. One line per sample, values printed with
+loadPattern does not read it either. The sidecar carries the phases and switch instants.
+`<base>.grasps`, when the robot carries an object in two hands, holds the wrench the object applies
+to each second hand (`time` + 6 per hand, hand frame, the sidecar's `grasps` order; the first hand
+receives its opposite): with it a controller or a check can split the arms' torques. One line per sample, values printed with
 Python's shortest round-trip repr (exact when read back as float64). roll-pitch-yaw follow
 OpenHRP's `rotFromRpy`: R = Rz(yaw) Ry(pitch) Rx(roll). Wrenches are the ones the ground applies on
 the robot in each contact frame, in the contact order of the sidecar `<base>.openhrp.json`, which
@@ -37,12 +40,12 @@ import numpy as np
 
 from ..core.atomic import write_text_atomic
 from ..core.errors import UserError
-from .columns import check_name, resolve_joint_units
+from .columns import check_name, grasp_hand, resolve_joint_units
 from .contacts import contact_states, phases_of
 from .tables import grid_sidecar, provenance, sample_rate, write_json
 
 OPENHRP_FORMAT = "motionopt.openhrp/1"
-EXTENSIONS = ("pos", "vel", "acc", "torque", "zmp", "waist", "wrenches", "contacts")
+EXTENSIONS = ("pos", "vel", "acc", "torque", "zmp", "waist", "wrenches", "contacts", "grasps")
 
 
 # ---- rotations ----------------------------------------------------------------------------------
@@ -131,6 +134,9 @@ def write_openhrp(reference, base: str | os.PathLike, *, joint_units: dict[str, 
     if reference.wrenches:
         contents["wrenches"] = np.column_stack(list(reference.wrenches.values()))
         contents["contacts"] = np.column_stack(list(contact_states(reference).values()))
+    hands = [grasp_hand(g) for g in reference.grasp]
+    if hands:  # a file of its own: .wrenches keeps one record width per contact of .contacts
+        contents["grasps"] = np.column_stack(list(reference.grasp.values()))
     written = []
     for ext, values in contents.items():
         path = base.with_name(f"{base.name}.{ext}")
@@ -145,6 +151,7 @@ def write_openhrp(reference, base: str | os.PathLike, *, joint_units: dict[str, 
         "joint_names": list(reference.joint_names),
         "joint_units": units,
         "contacts": list(reference.wrenches),
+        "grasps": hands,
         "samples": len(t),
         "rate_hz": sample_rate(t, reference.meta),
         "grid": grid_sidecar(reference),
@@ -156,6 +163,8 @@ def write_openhrp(reference, base: str | os.PathLike, *, joint_units: dict[str, 
             "waist": "time x y z (m, world) roll pitch yaw (rad), R = Rz(yaw) Ry(pitch) Rx(roll)",
             "wrenches": "time then fx fy fz mx my mz (N, N.m) per contact, ground on robot, contact frame",
             "contacts": "time then one state per contact (1 on the ground, 0 in the air), contact order",
+            "grasps": "time then fx fy fz mx my mz (N, N.m) per grasp hand, the carried object on the "
+                      "hand, hand frame (the first hand receives the opposite)",
         },
         "contact_phases": phases_of(reference),
         "source": {"study_hash": prov["study_hash"]},
@@ -171,7 +180,8 @@ def write_openhrp(reference, base: str | os.PathLike, *, joint_units: dict[str, 
 class OpenHRPPattern:
     """What a set of pattern files holds. t: (N,) s; q, qd, qdd, tau: (N, n) or None when the file
     is absent; zmp: (N, 3) in the waist frame; waist: (N, 6) x y z roll pitch yaw;
-    wrenches: contact -> (N, 6); contacts: contact -> (N,) state (1 ground, 0 air)."""
+    wrenches: contact -> (N, 6); contacts: contact -> (N,) state (1 ground, 0 air); grasps: hand
+    frame -> (N, 6) wrench of a carried object on that second hand."""
 
     t: np.ndarray
     q: np.ndarray | None
@@ -182,6 +192,7 @@ class OpenHRPPattern:
     waist: np.ndarray | None
     wrenches: dict[str, np.ndarray] = field(default_factory=dict)
     contacts: dict[str, np.ndarray] = field(default_factory=dict)
+    grasps: dict[str, np.ndarray] = field(default_factory=dict)
     joint_names: tuple[str, ...] = ()
     robot: str = ""
     meta: dict = field(default_factory=dict)
@@ -238,9 +249,11 @@ def read_openhrp(base: str | os.PathLike, joint_names: tuple[str, ...] | None = 
             raise UserError(f"not a {OPENHRP_FORMAT} sidecar", source=str(side_path), field="format")
     joint_names = tuple(side.get("joint_names", joint_names or ()))
     contacts = list(side.get("contacts", contacts or []))
+    hands = list(side.get("grasps", []))
     n = len(joint_names) if joint_names else None
     dims = {"pos": n, "vel": n, "acc": n, "torque": n, "zmp": 3, "waist": 6,
-            "wrenches": 6 * len(contacts) if contacts else None, "contacts": len(contacts) or None}
+            "wrenches": 6 * len(contacts) if contacts else None, "contacts": len(contacts) or None,
+            "grasps": 6 * len(hands) if hands else None}
     records: dict[str, np.ndarray] = {}
     for ext, dim in dims.items():
         path = base.with_name(f"{base.name}.{ext}")
@@ -266,12 +279,17 @@ def read_openhrp(base: str | os.PathLike, joint_names: tuple[str, ...] | None = 
                             source=f"{base}.wrenches")
         wrenches = {c: values[:, 6 * i:6 * i + 6] for i, c in enumerate(contacts)}
     states = _states(records, contacts or list(wrenches), base)
+    if "grasps" in records and not hands:
+        raise UserError("no sidecar names the grasp hands", source=f"{base}.grasps")
+    grasps = {h: records["grasps"][:, 1 + 6 * i:7 + 6 * i] for i, h in enumerate(hands)} \
+        if "grasps" in records else {}
 
     def get(ext):
         return records[ext][:, 1:] if ext in records else None
 
     return OpenHRPPattern(t=t, q=get("pos"), qd=get("vel"), qdd=get("acc"), tau=get("torque"),
                           zmp=get("zmp"), waist=get("waist"), wrenches=wrenches, contacts=states,
+                          grasps=grasps,
                           joint_names=joint_names,
                           robot=side.get("robot", ""), meta=side.get("meta", {}))
 

@@ -93,6 +93,7 @@ def resample(reference, rate: float, interpolation: str = "hermite"):
         com=lerp(reference.com), zmp=lerp(reference.zmp),
         wrenches={k: lerp(v) for k, v in reference.wrenches.items()},
         cop={k: lerp(v) for k, v in reference.cop.items()},
+        grasp={k: lerp(v) for k, v in reference.grasp.items()},
         meta={**reference.meta, "export_rate_hz": rate, "grid": grid,
               "resampled_from_samples": len(t)},
     )

@@ -34,6 +34,8 @@ CONVENTIONS = {
     "zmp": "zero-moment point on the ground, world",
     "tau": "feed-forward joint torque including friction",
     "contact": "1 when the contact is on the ground (switch instants included), 0 in the air",
+    "grasp": "wrench a carried object applies to a second holding hand, in the hand's frame (force, "
+             "moment); the first hand, which carries the object, receives its opposite",
 }
 
 
@@ -112,6 +114,7 @@ def sidecar(reference, file_name: str, columns, fmt: str = TABLE_FORMAT, **extra
         "robot": reference.robot,
         "joint_names": list(reference.joint_names),
         "contacts": {"wrenches": list(reference.wrenches), "cop": list(reference.cop)},
+        "grasps": list(reference.grasp),
         "samples": len(reference.t),
         "t_start": float(reference.t[0]),
         "t_end": float(reference.t[-1]),
@@ -194,23 +197,27 @@ def read_csv(path: str | os.PathLike):
         arrays[k] = np.zeros((n, w))
     wrenches = {c: np.zeros((n, 6)) for c in wrench_contacts}
     cop = {c: np.zeros((n, 3)) for c in cop_contacts}
+    grasps = list(dict.fromkeys(c.key for c in columns if c.field == "grasp"))
+    grasp = {g: np.zeros((n, 6)) for g in grasps}
     seen_keyed = {(c.field, c.key, c.index) for c in columns if c.key is not None and c.field != "contact"}
     for i, col in enumerate(columns[1:], start=1):
         if col.field == "contact":
             continue
         if col.key is not None:
-            (wrenches if col.field == "wrenches" else cop)[col.key][:, col.index] = data[:, i]
+            {"wrenches": wrenches, "cop": cop, "grasp": grasp}[col.field][col.key][:, col.index] = data[:, i]
         else:
             arrays[col.field][:, col.index] = data[:, i]
             filled[col.field][:, col.index] = True
     missing = [k for k, f in filled.items() if not f.all()]
     missing += [f"f:{c}" for c in wrench_contacts if any(("wrenches", c, i) not in seen_keyed for i in range(6))]
     missing += [f"cop:{c}" for c in cop_contacts if any(("cop", c, i) not in seen_keyed for i in range(3))]
+    missing += [g for g in grasps if any(("grasp", g, i) not in seen_keyed for i in range(6))]
     if missing:
         raise UserError(f"missing columns for {', '.join(missing)}", source=str(path), field="header")
     robot, meta = _read_sidecar(sidecar_path(path))
     try:
-        ref = Reference(robot=robot, joint_names=joints, wrenches=wrenches, cop=cop, meta=meta, **arrays)
+        ref = Reference(robot=robot, joint_names=joints, wrenches=wrenches, cop=cop, meta=meta,
+                        grasp=grasp, **arrays)
     except ValueError as exc:
         raise UserError(str(exc), source=str(path)) from None
     _check_states(ref, {c.key: data[:, i] for i, c in enumerate(columns) if c.field == "contact"}, path)

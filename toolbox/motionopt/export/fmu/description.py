@@ -28,7 +28,7 @@ from ... import __version__
 from ...core.cache import content_hash
 from ...core.errors import UserError
 from ...motion.reference import grid_sentence
-from ..columns import WRENCH, joint_unit, resolve_joint_units
+from ..columns import WRENCH, grasp_hand, joint_unit, resolve_joint_units
 from ..tables import grid_of
 from .table import TABLE_FILE, encode_table
 
@@ -326,6 +326,12 @@ def describe(reference, version: int, *, interpolation: str = "hermite", end: st
             for i, s in enumerate(WRENCH):
                 signals.append((fmi_name("f", c, s), f"f:{c}:{s}", "N" if i < 3 else "N.m", arr[:, i],
                                 f"{s} of the wrench on the robot at contact {c} (contact frame)"))
+        for g, arr in reference.grasp.items():
+            hand = grasp_hand(g)
+            for i, s in enumerate(WRENCH):
+                signals.append((fmi_name("grasp", hand, s), f"grasp:{hand}:{s}", "N" if i < 3 else "N.m",
+                                arr[:, i], f"{s} of the wrench the carried object applies to the hand "
+                                f"{hand} (hand frame)"))
     names = [s[0] for s in signals] + [v.name for v in variables]
     if len(set(names)) != len(names):
         dup = sorted({n for n in names if names.count(n) > 1})
