@@ -34,6 +34,31 @@ def _limits_failures(verdict, where, check) -> list:
         if not u["ok"]:
             out.append(_entry(verdict, f"{where}.contacts.{name}.unilateral", "unilateral", contact=name,
                               time=u["time"], note=f"min fz {u['min_fz']:.4g} N (pulls)"))
+        if not c.get("air", {"ok": True})["ok"]:
+            out.append(_entry(verdict, f"{where}.contacts.{name}.air", "air wrench", contact=name,
+                              note=f"{c['air']['wrench_max']:.4g} N (N m) while in the air"))
+    return out
+
+
+def _phase_failures(phases: dict) -> list:
+    """One entry per failing figure of post.json `phases` (post.phases)."""
+    out, tol = [], phases.get("tolerances", {})
+    for k, p in enumerate(phases.get("phases", [])):
+        where = f"phases.phases[{k}]"
+        for c, a in p["air"].items():
+            if a["swing_wrench"] > tol.get("air_wrench", 0.0):
+                out.append(_entry("phases", where, "air wrench", contact=c, time=p["start"],
+                                  note=f"{a['swing_wrench']:.4g} N in the air in phase {p['name']}"))
+            if a["min_swing_clearance"] is not None and a["min_swing_clearance"] < -1e-4:
+                out.append(_entry("phases", where, "swing clearance", contact=c, time=p["start"],
+                                  note=f"sole {-1e3 * a['min_swing_clearance']:.2f} mm below the floor"))
+        for c, g in p["ground"].items():
+            if g["drift"] > tol.get("drift", float("inf")):
+                out.append(_entry("phases", where, "drift", contact=c, time=p["start"],
+                                  note=f"{1e3 * g['drift']:.2f} mm from where its stance began"))
+            if (g.get("touch_down_speed") or 0.0) > tol.get("touch_down_speed", float("inf")):
+                out.append(_entry("phases", where, "touch-down speed", contact=c, time=p["start"],
+                                  note=f"{g['touch_down_speed']:.3g} m/s"))
     return out
 
 
@@ -152,6 +177,8 @@ def collect_failures(report: dict) -> list:
             found = _kinematic_failures(verdict, "transitions.sequence_jerk", transitions["sequence_jerk"])
         elif verdict == "geometry":
             found = _geometry_failures(report["geometry"])
+        elif verdict == "phases":
+            found = _phase_failures(report["phases"])
         if not found:
             found = [_entry(verdict, verdict, "verdict", note="false, no failing entry identified")]
         out.extend(found)

@@ -19,7 +19,10 @@ unilateral          fz >= 0, reported as the smallest fz [N]
 The contact frame's z axis is the surface normal and z_surf the height of its origin above the
 sole, so the centre of pressure is px = -(my + z_surf fx) / fz, py = (mx - z_surf fy) / fz, the
 same formula as `numeric.center_of_pressure`. Samples where a contact carries no force at all
-(|f| < `unloaded` N) count as "not touching" and are skipped for the cone and the CoP.
+(|f| < `unloaded` N) count as "not touching" and are skipped for the cone and the CoP. With
+contact phases (reference.meta["contact_phases"]) a contact is checked only on the ground, its
+wrench must be zero in the air, and near its switches, where its normal force ramps to zero and
+the CoP is undefined, the ratios are taken against a small force (`contact_ratios`).
 
 A limit passes when its worst ratio is <= 1 + tol (default tol 1e-3: the optimizer enforces its
 constraints at its own collocation points, a dense sampling may see tiny excursions between them;
@@ -78,13 +81,42 @@ def local_cop(wrench: np.ndarray, z_surf: float) -> np.ndarray:
     return np.stack([px, py], axis=1)
 
 
-def contact_ratios(wrench: np.ndarray, contact, unloaded: float = 1e-6) -> dict[str, np.ndarray]:
-    """(N,) ratio arrays of one contact (0 where unloaded) plus its normal force."""
+def contact_ratios(wrench: np.ndarray, contact, unloaded: float = 1e-6, on_ground=None,
+                   light: float = 0.0) -> dict[str, np.ndarray]:
+    """(N,) ratio arrays of one contact (0 where unloaded) plus its normal force.
+
+    on_ground: (N,) bool, the contact's state from its phases (None: on the ground throughout);
+    it is checked only where it is down. light > 0 [N]: below that normal force the CoP is
+    undefined (a phased foot unloading to lift-off or loading after touch-down, fz -> 0), so its
+    CoP and friction ratios are taken against `light` instead of fz: the moments and tangential
+    force must then be what a foot carrying `light` may have, never a NaN or an infinity; a row on
+    the ground with no force at all (a switch instant) is checked that way too, so a moment
+    without a force there fails."""
     wrench = np.asarray(wrench, dtype=float)
     f = wrench[:, :3]
     fz = f[:, 2]
     loaded = np.linalg.norm(f, axis=1) >= unloaded
-    sole = contact.sole
+    if light > 0:  # every row on the ground is checked, a zero force too (against `light`)
+        loaded = np.ones(len(fz), dtype=bool)
+    if on_ground is not None:
+        loaded &= np.asarray(on_ground, bool)
+    if light > 0:
+        cone, rx, ry = _light_ratios(wrench, contact, light)
+    else:
+        cone, rx, ry = _ratios(wrench, contact)
+    return {
+        "friction_cone": np.where(loaded, cone, 0.0),
+        "cop_x": np.where(loaded, rx, 0.0),
+        "cop_y": np.where(loaded, ry, 0.0),
+        "fz": fz,
+        "loaded": loaded,
+        "light": loaded & (fz < light),
+    }
+
+
+def _ratios(wrench, contact):
+    """Cone and CoP ratios against fz (inf where fz <= 0)."""
+    f, fz, sole = wrench[:, :3], wrench[:, 2], contact.sole
     tangential = np.hypot(f[:, 0], f[:, 1])
     with np.errstate(divide="ignore", invalid="ignore"):
         cone = np.where(fz > 0, tangential / (contact.mu * fz), np.inf)
@@ -93,24 +125,40 @@ def contact_ratios(wrench: np.ndarray, contact, unloaded: float = 1e-6) -> dict[
     with np.errstate(invalid="ignore"):
         rx = np.where(px >= 0, px / sole.x_pos, -px / sole.x_neg)
         ry = np.where(py >= 0, py / sole.y_pos, -py / sole.y_neg)
-    rx = np.where(np.isnan(rx), np.inf, rx)
-    ry = np.where(np.isnan(ry), np.inf, ry)
-    return {
-        "friction_cone": np.where(loaded, cone, 0.0),
-        "cop_x": np.where(loaded, rx, 0.0),
-        "cop_y": np.where(loaded, ry, 0.0),
-        "fz": fz,
-        "loaded": loaded,
-    }
+    return cone, np.where(np.isnan(rx), np.inf, rx), np.where(np.isnan(ry), np.inf, ry)
+
+
+def _light_ratios(wrench, contact, light: float):
+    """The ratios of `_ratios` with fz replaced by max(fz, light) (> 0): equal to them where the
+    contact carries at least `light`, the moment form of the same rows below."""
+    f, m, sole = wrench[:, :3], wrench[:, 3:], contact.sole
+    fz = np.maximum(f[:, 2], light)
+    z = sole.z_surf
+    nx, ny = -(m[:, 1] + z * f[:, 0]), m[:, 0] - z * f[:, 1]  # px fz, py fz
+    cone = np.hypot(f[:, 0], f[:, 1]) / (contact.mu * fz)
+    rx = np.maximum(nx / sole.x_pos, -nx / sole.x_neg) / fz
+    ry = np.maximum(ny / sole.y_pos, -ny / sole.y_neg) / fz
+    return cone, rx, ry
 
 
 def check_contacts(reference, robot, tol: float = DEFAULT_TOL, unloaded: float = 1e-6) -> dict:
-    """Contact stability of every wrench of the reference (friction cone, fz >= 0, CoP in the sole)."""
+    """Contact stability of every wrench of the reference (friction cone, fz >= 0, CoP in the sole).
+
+    With contact phases (`post.phases.ground_states`) a contact is checked only where it is on
+    the ground; in the air its wrench must be zero (`air_wrench`, within `unloaded`), and a phased
+    contact's CoP below `phases.LIGHT_LOAD` of the weight is handled as `contact_ratios` says."""
+    from .phases import LIGHT_LOAD, ground_states
+
+    states = ground_states(reference) or {}
+    light = LIGHT_LOAD * robot.total_mass * float(np.linalg.norm(robot.model.gravity.linear))
     out = {}
     t = reference.t
     for name, wrench in reference.wrenches.items():
         contact = robot.contacts[name]
-        r = contact_ratios(wrench, contact, unloaded)
+        down = states.get(name)
+        phased = down is not None and not down.all()
+        r = contact_ratios(wrench, contact, unloaded, on_ground=down if phased else None,
+                           light=light if phased else 0.0)
         k = int(np.argmin(r["fz"]))
         entry = {
             "friction_cone": worst(r["friction_cone"], ["mu"], t, tol),
@@ -125,9 +173,23 @@ def check_contacts(reference, robot, tol: float = DEFAULT_TOL, unloaded: float =
         }
         for key in ("friction_cone", "cop_x", "cop_y"):
             entry[key].pop("per", None)
-        entry["ok"] = all(entry[k]["ok"] for k in ("friction_cone", "cop_x", "cop_y", "unilateral"))
+        checks = ["friction_cone", "cop_x", "cop_y", "unilateral"]
+        if phased:
+            entry.update(_phase_entry(wrench, down, r, light, unloaded))
+            checks.append("air")
+        entry["ok"] = all(entry[k]["ok"] for k in checks)
         out[name] = entry
     return out
+
+
+def _phase_entry(wrench, down, r, light: float, unloaded: float) -> dict:
+    """A phased contact's extra fields: its share of rows on the ground, the largest wrench
+    component in the air (must be zero), and how many rows on the ground were below `light`."""
+    air = np.abs(np.asarray(wrench, float)[~down])
+    worst_air = float(air.max()) if air.size else 0.0
+    return {"ground_fraction": float(np.mean(down)),
+            "air": {"ok": bool(worst_air <= unloaded), "wrench_max": worst_air},
+            "light": {"force": light, "samples": int(np.sum(r["light"]))}}
 
 
 def check_limits(reference, robot, *, tol: float = DEFAULT_TOL, unloaded: float = 1e-6) -> dict:

@@ -127,6 +127,14 @@ class WrenchSplit:
         self.contacts = (support,) + self.others
         self.weights = np.tile(np.r_[np.ones(3), np.full(3, moment_length)], len(self.contacts))
         self._data = robot.new_data()  # one workspace, reused: createData costs ms on a humanoid
+        # contacts in the air at the state being shared (contact phases, post.phases.air_at): they
+        # take no share (their Jacobian columns are left out), so their wrench stays the reference's
+        # zero; the caller sets it per sample
+        self.air: frozenset = frozenset()
+
+    def _down(self) -> np.ndarray:
+        """1 on the columns of the contacts on the ground, 0 on those of the contacts in the air."""
+        return np.repeat([0.0 if c in self.air else 1.0 for c in self.contacts], 6)
 
     def base_rows(self, qf, vf, af) -> np.ndarray:
         """(6,) base rows of RNEA without contact forces: what the contacts must supply."""
@@ -144,7 +152,7 @@ class WrenchSplit:
         pin.framesForwardKinematics(model, data, qf)
         blocks = [pin.getFrameJacobian(model, data, self.robot.contacts[c].frame_id, pin.LOCAL)[:, :6].T
                   for c in self.contacts]
-        A = np.hstack(blocks) * self.weights[None, :]
+        A = np.hstack(blocks) * (self.weights * self._down())[None, :]
         dw = self.weights * (np.linalg.pinv(A) @ delta_base)
         return {c: dw[6 * i:6 * i + 6] for i, c in enumerate(self.contacts)}
 
@@ -155,7 +163,7 @@ class WrenchSplit:
         pin.computeJointJacobians(model, data, qf)
         pin.framesForwardKinematics(model, data, qf)
         return np.hstack([pin.getFrameJacobian(model, data, self.robot.contacts[c].frame_id,
-                                               pin.LOCAL)[:, :6].T for c in self.contacts])
+                                               pin.LOCAL)[:, :6].T for c in self.contacts]) * self._down()[None, :]
 
     def contact_rows(self) -> np.ndarray:
         """G with G w >= 0 the linear contact limits of all contacts (w stacked, contact frames):

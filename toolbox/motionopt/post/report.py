@@ -12,7 +12,9 @@
 5. `transitions`: ruckig transitions from the rest posture to the first state and from the last
    state back to rest, their physics (Pinocchio, contact wrenches shared by least squares) and the
    jerk check of the whole command sequence transition + motion + transition (`transitions.py`);
-6. `geometry`: self distance and ground clearance (`geometry.py`).
+6. `geometry`: self distance and ground clearance (`geometry.py`);
+7. `phases` (a contact sequence only): per phase the contacts on the ground and their drift, the
+   wrench and lowest sole corner of those in the air, the sole speed at touch-down (`phases.py`).
 
 Limits derived from others (acceleration u_max / max M_jj, jerk a / jerk_time) are *advisory*
 unless the options give real ones (`accel_limits`, `jerk_limits`, or "derived" to count them):
@@ -121,6 +123,7 @@ def post_process(reference, robot, options=None, *, robot_without_payload=None) 
     report["transitions"] = transitions_report(reference, robot, opt, setup, jerk_limits, advisory,
                                                verdict, robot_without_payload)
     _geometry_step(reference, robot, opt, setup, report, verdict)
+    _phases_step(reference, robot, report, verdict)
 
     report["verdict"] = verdict
     report["ok"] = bool(all(verdict.values()))
@@ -194,6 +197,17 @@ def _geometry_step(reference, robot, opt, setup, report, verdict) -> None:
 
     report["geometry"] = geometry_check(reference, robot, setup.support, setup.others)
     verdict["geometry"] = report["geometry"]["ok"]
+
+
+def _phases_step(reference, robot, report, verdict) -> None:
+    """A contact sequence's figures phase by phase (post.phases); nothing for one set of
+    supports, so single-phase reports keep their keys."""
+    from .phases import phase_figures
+
+    figures = phase_figures(reference, robot)
+    if figures:
+        report["phases"] = figures
+        verdict["phases"] = figures["ok"]
 
 
 def _motion_check_limits(robot, reference, opt, accel, toppra_report):

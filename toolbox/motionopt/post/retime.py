@@ -26,6 +26,7 @@ import numpy as np
 from ..physics import numeric
 from ..core.errors import UserError
 from .limits import DEFAULT_TOL, check_limits, summary
+from .phases import air_at, retimed_phases
 from .physics import (DEFAULT_MOMENT_LENGTH, WrenchSplit, contact_setup, friction_setup, full_state,
                       support_placement)
 from .resample import path_of, sample_period, uniform_grid, warp
@@ -39,7 +40,7 @@ def _interp_wrench(reference, name, s):
 
 def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), others_ref=None,
                           base_ref=None, friction=True, c_r=100.0, moment_length=DEFAULT_MOMENT_LENGTH,
-                          meta=None, distribution="least_squares", info=None, grasp=None):
+                          meta=None, distribution="least_squares", info=None, grasp=None, air=None):
     """Full Reference of joint states with the extra contacts' wrenches shared among the contacts.
 
     others_ref: contact -> (M, 6) wrenches to start from (reference distribution); base_ref: (M, 6)
@@ -50,6 +51,8 @@ def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), o
     by the closest share that is (the preferred one at samples where none exists); `info` (a dict)
     then receives "infeasible_samples" and "infeasible_times" (the first 20). grasp: a carried
     object's grasp wrenches (name -> (M, 6)), applied as given (internal: they change no base row).
+    air: per state the contacts in the air (contact phases, `post.phases.air_at`): they take no
+    share of the change (`WrenchSplit.air`).
     """
     if distribution not in ("least_squares", "feasible"):
         raise ValueError(f"unknown wrench distribution {distribution!r}")
@@ -62,13 +65,14 @@ def reference_from_states(robot, t, q, v, a, *, support, placement, others=(), o
         for k in range(len(t)):
             qf, vf, af = full_state(robot, support, placement, q[k], v[k], a[k], data=data)
             ref_k = {c: others_ref[c][k] for c in others} if others_ref is not None else None
+            split.air = air[k] if air is not None else frozenset()
             w = split.others_for(qf, vf, af, base_ref[k] if base_ref is not None else None, ref_k)
             if distribution == "feasible":
                 w, ok = split.feasible_share(qf, split.base_rows(qf, vf, af), prefer=w)
                 if not ok:
                     bad.append(k)
-            for c in others:
-                other_wrenches[c][k] = w[c]
+            for c in others:  # a contact in the air carries nothing (the solvers' last 1e-6 too)
+                other_wrenches[c][k] = 0.0 if c in split.air else w[c]
         if info is not None and distribution == "feasible":
             info["infeasible_samples"] = len(bad)
             info["infeasible_times"] = [float(t[k]) for k in bad[:20]]
@@ -133,8 +137,12 @@ def retime_profile(reference, robot, t_rel, s, sd, sdd, *, support=None, others=
     q, v, a = warp(path, s, sd, sdd)
     placement = support_placement(robot, reference, 0, support) if robot.floating_base else None
     others_ref = base_ref = None
+    air = air_at(reference, reference.t[0] + s)  # contact phases: the contacts in the air at s
     if others:
         others_ref = {c: _interp_wrench(reference, c, s) for c in others}
+        for k, names in enumerate(air or ()):  # zero in the air, not a blend of the rows around a switch
+            for c in names & set(others_ref):
+                others_ref[c][k] = 0.0
         if robot.floating_base:
             # Base rows at the reference timing (sd = 1, sdd = 0) at the same path points.
             split = WrenchSplit(robot, support, others, moment_length)
@@ -142,13 +150,17 @@ def retime_profile(reference, robot, t_rel, s, sd, sdd, *, support=None, others=
             data = robot.new_data()
             base_ref = np.array([split.base_rows(*full_state(robot, support, placement, qr[k], vr[k], ar[k],
                                                              data=data)) for k in range(len(s))])
+    t_new = reference.t[0] + np.asarray(t_rel, float)
     full_meta = {**(reference.meta or {}), "support": support, "others": list(others),
                  "friction": friction, "c_r": c_r, **(meta or {})}
-    return reference_from_states(robot, reference.t[0] + np.asarray(t_rel, float), q, v, a,
+    if full_meta.get("contact_phases"):  # the phases move with the timing law
+        full_meta["contact_phases"] = retimed_phases(full_meta["contact_phases"], s, t_new)
+    return reference_from_states(robot, t_new, q, v, a,
                                  support=support, placement=placement, others=others,
                                  others_ref=others_ref, base_ref=base_ref, friction=friction, c_r=c_r,
                                  moment_length=moment_length, meta=full_meta,
                                  distribution=distribution, info=info,
+                                 air=air,
                                  grasp={g: _interp_wrench(reference, g, s) for g in reference.grasp})
 
 

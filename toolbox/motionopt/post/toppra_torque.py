@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..physics import numeric
+from .phases import air_at
 from .physics import WrenchSplit, full_state, support_inverse_dynamics
 
 
@@ -61,9 +62,11 @@ def _split_inverse_dynamics(reference, robot, grid, moment_length):
                 for k in idx]
     others_ref = [{c: reference.wrenches[c][k] for c in others} for k in idx]
     grasp_ref = [{g: w[k] for g, w in reference.grasp.items()} for k in idx]
+    air = air_at(reference, reference.t[idx]) or [frozenset()] * len(idx)  # contact phases
 
     def inv_dyn_at(i, q, qd, qdd):
         qf, vf, af = full_state(robot, support, placement, q, qd, qdd, data=data)
+        split.air = air[i]
         w = split.others_for(qf, vf, af, base_ref[i], others_ref[i]) if others else {}
         return numeric.support_wrench(robot, qf, vf, af, support, {**w, **grasp_ref[i]}, data=data)[1]
 
