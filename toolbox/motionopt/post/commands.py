@@ -91,7 +91,8 @@ def repost(folder, progress=None) -> dict:
         with Phases(progress)("post", f"{folder}: checks against the robot's limits (between the "
                               "points, toppra, retiming, ruckig transitions from and to rest)"):
             post_stage(robot, study.post, ref, folder, fields, motion=study.motion, robot_source=study.robot)
-        fields = {k: fields.get(k) for k in POST_FIELDS}
+        fields = {k: fields.get(k) for k in POST_FIELDS} | (
+            {"post_phases": fields["post_phases"]} if "post_phases" in fields else {})  # a contact sequence
         result = json.loads((folder / "result.json").read_text(encoding="utf-8"))
         result.update(fields)
         write_text_atomic(folder / "result.json", json.dumps(result, indent=2, default=float))

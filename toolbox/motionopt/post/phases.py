@@ -89,6 +89,22 @@ def phase_figures(reference, robot) -> dict:
                                           "touch_down_speed": TOUCH_DOWN_SPEED}}
 
 
+def summary_of(figures: dict) -> list[dict]:
+    """summary.json `post_phases`: per phase its name, verdict and the worst figure of each kind
+    (drift of the contacts on the ground, wrench and lowest sole corner of those in the air,
+    touch-down speed), None where the phase has none."""
+    out = []
+    for p in figures["phases"]:
+        ground, air = p["ground"].values(), p["air"].values()
+        lows = [a["min_swing_clearance"] for a in air if a["min_swing_clearance"] is not None]
+        landing = [g["touch_down_speed"] for g in ground if g.get("touch_down_speed") is not None]
+        out.append({"name": p["name"], "ok": p["ok"], "drift": max((g["drift"] for g in ground), default=None),
+                    "air_wrench": max((a["swing_wrench"] for a in air), default=None),
+                    "min_swing_clearance": min(lows, default=None),
+                    "touch_down_speed": max(landing, default=None)})
+    return out
+
+
 def _one_phase(reference, robot, phase, states, frames) -> dict:
     """One phase's entry: its contacts on the ground (drift, light samples), in the air (wrench,
     lowest sole corner) and landing at its start (sole speed)."""

@@ -34,6 +34,10 @@ def post_stage(robot, post, ref, out_dir: Path, summary: dict, *, motion, robot_
         summary["post_ok"] = bool(report.get("ok"))
         failures = report.get("failures") or []
         summary["post_failure"] = describe_failure(failures[0]) if failures else None
+        if report.get("phases"):  # a contact sequence: its figures per phase (post.phases)
+            from .phases import summary_of
+
+            summary["post_phases"] = summary_of(report["phases"])
     except StorageError:
         raise  # a full disk is not a post-processing result: the point stays unfinished
     except UserError as exc:

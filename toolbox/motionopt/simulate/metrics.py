@@ -73,8 +73,10 @@ class FallMonitor:
 
 
 def evaluate(trace, reference, robot, *, tolerances: dict, targets=(), supports=(), t_end: float,
-             weight: float) -> dict:
-    """simulate.json's metrics of one run (see the module docstring)."""
+             weight: float, schedule=None) -> dict:
+    """simulate.json's metrics of one run (see the module docstring). schedule: the contact
+    phases (`simulate.phases.Schedule`, None for one set of supports): a phased contact's support
+    metrics cover its stance, its unplanned contacts its swing, and `phases` is added."""
     tol = {**TOLERANCE_DEFAULTS, **(tolerances or {})}
     t = trace.t
     q, q_ref = trace.stack("q"), trace.reference("q")
@@ -101,15 +103,11 @@ def evaluate(trace, reference, robot, *, tolerances: dict, targets=(), supports=
         "energy": _energy(trace, robot, t_end),
     }
     threshold = tol["contact_force"] * weight
-    for c in robot.contacts:
-        w = np.array([s.wrenches[c] for s in trace.samples])
-        T = np.array([s.sole_poses[c] for s in trace.samples])
-        if c in supports:
-            out["supports"][c] = _support(c, t, w, T, reference, robot.contacts[c], threshold)
-        else:
-            hit = _unplanned(c, t, w[:, 2], reference, robot, threshold, tol["clearance"])
-            if hit:
-                out["unplanned_contacts"][c] = hit
+    _contacts(out, trace, reference, robot, supports, threshold, tol["clearance"], schedule)
+    if schedule is not None:
+        from .phase_metrics import phase_metrics
+
+        out["phases"] = phase_metrics(trace, reference, robot, schedule, threshold, fall)
     other = np.array([s.other_force for s in trace.samples])
     if np.any(other > threshold):
         first = int(np.argmax(other > threshold))
@@ -142,6 +140,27 @@ def evaluate(trace, reference, robot, *, tolerances: dict, targets=(), supports=
     out["failures"] = failures
     out["tolerances"] = tol
     return out
+
+
+def _contacts(out, trace, reference, robot, supports, threshold, clearance, schedule) -> None:
+    """out["supports"] and out["unplanned_contacts"] of the soles: a support over the whole run, a
+    contact the phases name on the rows where they have it down (support metrics) and up
+    (unplanned contacts), any other sole as unplanned contacts."""
+    t = trace.t
+    for c in robot.contacts:
+        w = np.array([s.wrenches[c] for s in trace.samples])
+        T = np.array([s.sole_poses[c] for s in trace.samples])
+        down = np.zeros(len(t), dtype=bool)
+        if schedule is not None and c in schedule.contacts:
+            down = schedule.down_mask(c, t)
+        elif c in supports:
+            down[:] = True
+        if down.any():
+            out["supports"][c] = _support(c, t[down], w[down], T[down], reference, robot.contacts[c], threshold)
+        if not down.all():
+            hit = _unplanned(c, t[~down], w[~down, 2], reference, robot, threshold, clearance)
+            if hit:
+                out["unplanned_contacts"][c] = hit
 
 
 def _tracking(t, err, names, t0: float, t_end: float) -> dict:

@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import UserError
+from .summary import variant_entry
+from .targets import targets_of
 
 SIMULATE_FORMAT = "motionopt.simulate/1"
 SETTINGS_DEFAULTS = {
@@ -45,6 +47,7 @@ class Inputs:
     config: dict | None        # the point's resolved study config (run folders)
     out_dir: Path
     label: str
+    schedule: object = None    # contact phases read from the exported files (simulate.phases)
 
 
 def check_settings(settings: dict, names: dict | None = None, given=()) -> None:
@@ -168,8 +171,11 @@ def find_inputs(result: str | Path) -> Inputs:
             plant = _fmu_plant(fmu)
     if plant is None:
         plant = _plant_from_robot(reference, config, str(path))
+    from .phases import schedule_of
+
+    schedule = schedule_of(reference, sidecars[0].parent if sidecars else None, str(path))
     return Inputs(reference=reference, plant=plant, fmus=fmus, config=config, out_dir=out_dir,
-                  label=label)
+                  label=label, schedule=schedule)
 
 
 def _plant_from_robot(reference, config, source: str) -> dict:
@@ -191,39 +197,6 @@ def _plant_from_robot(reference, config, source: str) -> dict:
     return plant_section(robot, reference, meta)
 
 
-def targets_from_config(config: dict) -> list[dict]:
-    """Body targets of a resolved study config, each with its instant `at` (fraction of the
-    duration): motion constraints that hold at instants, and the targets of solved postures used
-    as the initial / final posture. The pipeline stores them in reference.meta["targets"]."""
-    raw = []
-    for c in config.get("constraints") or []:
-        if c.get("type") in ("body_position", "body_orientation", "body_velocity") \
-                and c.get("enabled", True):
-            at = c.get("at", 0.5)
-            for a in (at if isinstance(at, list) else [at]):
-                entry = {"name": c["name"], "type": c["type"], "frame": c["frame"], "at": float(a)}
-                if c["type"] == "body_position":
-                    entry["axes"] = c.get("axes", "xyz")
-                if c["type"] == "body_velocity":
-                    entry["direction"] = [float(x) for x in c["direction"]]
-                raw.append(entry)
-    motion = config.get("motion") or {}
-    for key, at in (("initial_posture", 0.0), ("final_posture", 1.0)):
-        name = motion.get(key)
-        posture = (config.get("postures") or {}).get(name) if isinstance(name, str) else None
-        for tgt in (posture or {}).get("targets") or []:
-            raw.append({"name": f"posture:{name}", "type": "posture", "frame": tgt["frame"],
-                        "at": at, "axes": tgt.get("axes", "xyz") if tgt.get("position") else "xyz"})
-    return raw
-
-
-def targets_of(config: dict | None, reference) -> list[dict]:
-    """The targets (from the config, else reference.meta["targets"]) with their times [s]."""
-    raw = targets_from_config(config) if config else reference.meta.get("targets") or []
-    t0, T = float(reference.t[0]), reference.duration
-    return [{**entry, "time": t0 + float(entry["at"]) * T} for entry in raw]
-
-
 # ---- one run ----------------------------------------------------------------------------------
 
 def _source(kind: str, inputs: Inputs, fmu: Path | None):
@@ -234,17 +207,19 @@ def _source(kind: str, inputs: Inputs, fmu: Path | None):
     return TableSource(inputs.reference)
 
 
-def make_controller(robot, reference, settings: dict):
+def make_controller(robot, reference, settings: dict, schedule=None):
     """(controller, its joint PD, per-joint origin of the gains): the PD of robot.yaml and
     settings["gains"], inside the stabilizer when settings["stabilizer"] is on and the robot
-    stands on contacts with a free base (a fixed arm has nothing to balance)."""
+    stands on contacts with a free base (a fixed arm has nothing to balance); `schedule`: the
+    contact phases its supports follow (None: the loaded contacts)."""
     from .controller import controller_gains
 
     joint_pd, origin = controller_gains(robot, settings.get("gains") or {})
     if settings.get("stabilizer") and robot.floating_base and robot.contacts:
         from .stabilizer import Stabilizer, stabilizer_gains
 
-        return Stabilizer(joint_pd, robot, reference, stabilizer_gains(robot)), joint_pd, origin
+        return (Stabilizer(joint_pd, robot, reference, stabilizer_gains(robot), schedule=schedule),
+                joint_pd, origin)
     return joint_pd, joint_pd, origin
 
 
@@ -271,7 +246,7 @@ def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, f
     masses, carried = payload(inputs.plant)
     plant = MujocoPlant(robot, options, extra_masses=masses, carried=carried)
     if controller is None:
-        controller = make_controller(robot, ref, settings)[0]
+        controller = make_controller(robot, ref, settings, inputs.schedule)[0]
     tol = {**TOLERANCE_DEFAULTS, **(settings.get("tolerances") or {})}
     monitor = FallMonitor(ref, tol["fall_height"], tol["fall_tilt"])
     initial = {"q": ref.q[0], "qd": ref.qd[0], "base_pose": ref.base_pose[0],
@@ -286,7 +261,7 @@ def play(inputs: Inputs, robot, settings: dict, *, variant: str | None = None, f
     supports = [c for c in [inputs.plant.get("support"), *(inputs.plant.get("others") or [])] if c]
     weight = plant.total_mass() * float(np.linalg.norm(plant.model.opt.gravity))
     metrics = evaluate(trace, ref, robot, tolerances=tol, targets=targets_of(inputs.config, ref),
-                       supports=supports, t_end=float(ref.t[-1]), weight=weight)
+                       supports=supports, t_end=float(ref.t[-1]), weight=weight, schedule=inputs.schedule)
     metrics["timing"] = {"wall_seconds": round(trace.wall_seconds, 3),
                          "simulated_seconds": float(trace.t[-1] - trace.t[0]) if len(trace.t) > 1 else 0.0,
                          "plant_steps": trace.plant_steps}
@@ -302,6 +277,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     simulated.npz into its folder (or `out_dir`); return simulate.json's content. `names`,
     `given`: how errors in `settings` name them (`check_settings`)."""
     from .params import robot_for_plant
+    from .phases import describe as describe_phases
 
     started = time.perf_counter()
     settings = settings_from(settings)
@@ -317,7 +293,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     what = f"FMU {chosen.name}" if chosen else "reference (no FMU)"
     print(f"simulate {inputs.label}: {inputs.reference.duration:.2f} s motion + {settings['hold']:g} s "
           f"hold, source {what}, plant step {settings['plant_step'] * 1e3:g} ms", file=say, flush=True)
-    controller, joint_pd, origin = make_controller(robot, inputs.reference, settings)
+    controller, joint_pd, origin = make_controller(robot, inputs.reference, settings, inputs.schedule)
     controller_kind = "joint PD + stabilizer" if controller is not joint_pd else "joint PD"
     print(f"simulate {inputs.label}: controller {controller_kind}", file=say, flush=True)
     trace, nominal, plant = play(inputs, robot, settings, fmu=chosen, progress=say, controller=controller)
@@ -326,7 +302,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     robustness = []
     for name in settings["robustness"]:
         _, m, _ = play(inputs, robot, settings, variant=name, fmu=chosen, progress=say, controller=controller)
-        robustness.append(_variant_entry(name, m))
+        robustness.append(variant_entry(name, m))
         print(f"simulate {inputs.label}: {name}: {m['verdict']}", file=say, flush=True)
     report = {
         "format": SIMULATE_FORMAT,
@@ -343,6 +319,7 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
                        "stabilizer": _stabilizer_report(controller, joint_pd, nominal),
                        "gains": {j: {"kp": float(joint_pd.kp[i]), "kd": float(joint_pd.kd[i]),
                                      "from": origin[j]} for i, j in enumerate(robot.joint_names)}},
+        **({"contact_phases": describe_phases(inputs.schedule)} if inputs.schedule else {}),
         "verdict": nominal["verdict"],
         "passed": nominal["passed"],
         "failures": nominal["failures"],
@@ -368,18 +345,6 @@ def _chosen_fmu(kind: str, fmu, inputs, result) -> Path | None:
     if kind == "reference":
         chosen = None
     return chosen
-
-
-def _variant_entry(name: str, m: dict) -> dict:
-    """simulate.json's line of one robustness variant, from its metrics `m`."""
-    from .variants import describe
-
-    return {"name": name, "description": describe(name), "verdict": m["verdict"],
-            "passed": m["passed"], "failures": m["failures"],
-            "fall_time": (m["fall"] or {}).get("time"),
-            "tracking_max": m["tracking"]["max"], "servo_max": m["servo"]["max"],
-            "offset_max": m["servo"]["offset_max"],
-            "saturation_fraction": m["saturation"]["fraction_any"]}
 
 
 def _save(out: Path, report: dict, trace, robot, settings: dict, result, inputs) -> None:
@@ -410,17 +375,6 @@ def _stabilizer_report(controller, joint_pd, nominal: dict) -> dict:
 
     return {"enabled": True, "law": "CoM feedback through the support legs (simulate.stabilizer)",
             "gains": asdict(controller.gains), "offset_max": nominal["servo"]["offset_max"]}
-
-
-def summary_of(report: dict) -> dict:
-    """The part of simulate.json that goes into summary.json."""
-    nominal = report["nominal"]
-    return {"verdict": report["verdict"], "passed": report["passed"],
-            "controller": report["controller"]["kind"], "failures": report["failures"][:5],
-            "fall_time": (nominal["fall"] or {}).get("time"),
-            "tracking_max": nominal["tracking"]["max"], "tracking_rms": nominal["tracking"]["rms"],
-            "saturation_fraction": nominal["saturation"]["fraction_any"],
-            "robustness": {r["name"]: r["verdict"] for r in report["robustness"]}}
 
 
 def _mujoco_version() -> str:

@@ -12,7 +12,8 @@ the legs to put them back. This one is a centre-of-mass feedback through the sup
 
 c, cd: measured centre of mass and its velocity (`MujocoPlant.measure`); c_ref, cd_ref: the
 reference's at the setpoint's time; o: the mean of the loaded support soles' origins (the
-reference's supports at that time, in the reference posture). The correction dq is the joint
+reference's supports at that time, in the reference posture; for a contact sequence, the contacts
+its current phase has on the ground, read from the exported files: `simulate.phases`). The correction dq is the joint
 motion of the support legs that turns the body above the feet by dphi about o (a first-order
 inverse kinematics at the setpoint: the feet stay, the base turns), which shifts the centre of
 mass by dc. The PD then tracks q_ref + dq; feed-forward torque and qd_ref are unchanged. With a
@@ -127,13 +128,14 @@ class Stabilizer:
 
     measures = True
 
-    def __init__(self, inner, robot, reference, gains: StabilizerGains = DEFAULT_GAINS):
+    def __init__(self, inner, robot, reference, gains: StabilizerGains = DEFAULT_GAINS, schedule=None):
         import pinocchio as pin
 
         if not robot.floating_base:
             raise UserError("the stabilizer needs a free-floating base (this robot is fixed)",
                             field="simulate.stabilizer")
         self.inner, self.robot, self.gains = inner, robot, gains
+        self.schedule = schedule  # contact phases (simulate.phases.Schedule) or None
         self.kp, self.kd = inner.kp, inner.kd
         self._track = _Track(reference)
         self._data = robot.new_data()
@@ -154,7 +156,12 @@ class Stabilizer:
             self._legs[c] = (contact.frame_id, np.array(cols, int), np.array(joints, int))
 
     def supports(self, t: float) -> list[str]:
-        """The reference's loaded contacts at t."""
+        """The contacts the current phase has on the ground (contact phases), else the
+        reference's loaded contacts at t. Why the phase and not the load: a phased foot's force
+        ramps to zero towards its lift-off while it is still on the ground (its leg keeps it in
+        place), and a foot in the air must never be held as a support."""
+        if self.schedule is not None:
+            return [c for c in self.schedule.down(t) if c in self._legs]
         _, _, _, normal = self._track.at(t)
         return [c for c, f in normal.items() if f > self.gains.support_force * self._weight]
 

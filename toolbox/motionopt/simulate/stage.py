@@ -14,7 +14,7 @@ def with_plant(ref, robot, study):
     the plant section that exports carry: simulate.params). `robot`: the problem's; `study`: the
     point's `StudyConfig` (its motion, friction and the targets of its terms)."""
     from .params import plant_section
-    from .run import targets_from_config
+    from .targets import targets_from_config
 
     section(study, "study")
     ref = ref.with_meta(extra_masses=[m.model_dump(mode="json") for m in study.motion.extra_masses],
@@ -27,7 +27,8 @@ def simulate_stage(simulate, out_dir: Path, summary: dict, progress) -> None:
     """The simulation stage on the point folder with `simulate` (the schema's `Simulate`
     section); its verdict into the summary (a UserError becomes `simulate_error`)."""
     from ..core.phases import announce
-    from .run import simulate_result, summary_of
+    from .run import simulate_result
+    from .summary import summary_of
 
     settings = simulate_settings(simulate)
     try:
