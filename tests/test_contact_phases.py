@@ -2,7 +2,9 @@
 errors, the hash of single-phase studies, the wrench layout (zero outside a contact's stance,
 reaching zero continuously at its switches), the rows held where a contact is on the ground or in
 the air, inverse dynamics against Pinocchio's rnea in every phase, and the showcase
-studies/mini_kick_from_standing.yaml run end to end."""
+studies/mini_kick_from_standing.yaml run end to end: its post report (contacts checked where the
+exported table has them down, the swing sole's height against Pinocchio) and its simulation from
+double support (per phase, the plant's swing sole against Pinocchio at the plant's states)."""
 
 import json
 import os
@@ -84,9 +86,11 @@ BAD = {
     "empty time range": (lambda d: _phases(d)[1].update(duration=[0.59, 0.61]) or
                          d["motion"].update(duration_bounds=[2.5, 3.0]), "motion.phases",
                          "bound it to"),
+    # (the study's per-contact terms dropped: they name left_foot, which these phases do not have)
     "unknown contact": (lambda d: [p.update(contacts=["right_foot"] + (["left_fot"] if k != 1 else []))
-                                   for k, p in enumerate(_phases(d))], "motion.phases[0].contacts[1]",
-                        "unknown contact 'left_fot'"),
+                                   for k, p in enumerate(_phases(d))] + [c.pop("contacts", None)
+                                                                         for c in d["constraints"]],
+                        "motion.phases[0].contacts[1]", "unknown contact 'left_fot'"),
     "named twice": (lambda d: _phases(d)[0].update(contacts=["right_foot", "right_foot"]),
                     "motion.phases[0].contacts[1]", "named twice"),
 }
@@ -151,8 +155,9 @@ def test_rows_hold_where_the_contact_is_on_the_ground_or_in_the_air(problem):
         for b in g.blocks:
             where.setdefault(b.name, set()).update(np.round(g.s, 6))
     stance = {round(k / 12, 6) for k in (0, 1, 2, 10, 11, 12)}  # open stance: 0.25, 0.75 are switches
-    assert where["contact_stability:left_foot"] == stance
-    assert where["contact_stability:right_foot"] == {round(k / 12, 6) for k in range(13)}
+    # the study's contact_stability terms, one per foot: "kicking" (left), "support" (right)
+    assert where["kicking:left_foot"] == stance
+    assert where["support:right_foot"] == {round(k / 12, 6) for k in range(13)}
     # the crouch is given at both ends: a closure row there would be a constant
     assert where["closure:left_foot"] == {round(k / 12, 6) for k in (1, 2, 3, 9, 10, 11)}
     assert where["contact_switch:left_foot"] == {0.25, 0.75}
@@ -305,3 +310,78 @@ def test_showcase_exported_table_says_which_contacts_hold(showcase, tmp_path):
     back = read_csv(csv)  # checks the state columns against the sidecar's phases
     assert back.equals(ref, atol=0.0)  # every array to the bit (the left CoP NaN in the swing)
     assert np.all(np.isnan(back.cop["left_foot"][(t > lift + 1e-9) & (t < land - 1e-9)]))
+
+
+# ---- post and simulation of the showcase ---------------------------------------------------
+
+def _corner_heights(robot, q, base, contact):
+    """World z of the four sole corners (robot.yaml's rectangle) at one posture, by Pinocchio."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.configuration(q, base))
+    M = data.oMf[robot.contacts[contact].frame_id]
+    s = robot.contacts[contact].sole
+    corners = np.array([[x, y, 0.0] for x in (s.x_pos, -s.x_neg) for y in (s.y_pos, -s.y_neg)])
+    return (corners @ M.rotation.T + M.translation)[:, 2]
+
+
+def test_showcase_post_checks_each_contact_where_the_table_has_it_down(showcase):
+    """post.json against the exported table and Pinocchio: the left foot is checked on the rows
+    its contact column is 1 (its share), carries nothing on the others, and the lowest sole corner
+    the report gives for its swing is the one Pinocchio puts at the reference's rows there."""
+    from motionopt.model import load_robot
+
+    point, summary = showcase
+    post = json.loads((point / "post.json").read_text())
+    (csv,) = (point / "export").glob("*.csv")
+    lines = csv.read_text().splitlines()
+    header = lines[0].split(",")
+    data = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    down = data[:, header.index("contact:left_foot")] == 1.0
+    left = post["limits"]["contacts"]["left_foot"]
+    assert post["verdict"]["limits"] and left["ok"]
+    assert left["ground_fraction"] == pytest.approx(np.mean(down))
+    assert left["air"] == {"ok": True, "wrench_max": 0.0}
+    ref = Reference.load(point / "reference.npz")
+    robot = load_robot("mini_biped")
+    low = min(_corner_heights(robot, ref.q[k], ref.base_pose[k], "left_foot").min()
+              for k in np.flatnonzero(~down))
+    swing = post["phases"]["phases"][1]
+    assert swing["contacts"] == ["right_foot"] and swing["air"]["left_foot"]["swing_wrench"] == 0.0
+    assert swing["air"]["left_foot"]["min_swing_clearance"] == pytest.approx(low, abs=1e-9)
+    landing = post["phases"]["phases"][2]["ground"]["left_foot"]
+    assert landing["touch_down_speed"] <= 0.01 and landing["drift"] <= 1e-3
+    assert [p["name"] for p in summary["post_phases"]] == [p["name"] for p in post["phases"]["phases"]]
+    assert post["verdict"]["phases"]
+
+
+def test_showcase_plays_from_double_support_phase_by_phase(showcase):
+    """simulate.json and simulated.npz: the phases were read from the exported sidecar, the plant
+    starts at rest with both soles carrying load (MuJoCo's contact forces), stays up in every
+    phase and variant, and the swinging sole's lowest corner the report gives is the one
+    Pinocchio puts at the plant's own joint and base states in the swing."""
+    from motionopt.model import load_robot
+
+    point, summary = showcase
+    sim = json.loads((point / "simulate.json").read_text())
+    assert sim["contact_phases"]["source"].endswith(".csv.json")
+    assert summary["simulate"]["verdict"] == "stays up" and sim["robustness_stays_up"]
+    phases = sim["nominal"]["phases"]
+    assert [p["contacts"] for p in phases] == [["right_foot", "left_foot"], ["right_foot"],
+                                               ["right_foot", "left_foot"]]
+    assert all(p["stays_up"] for p in phases) and len(summary["simulate"]["phases"]) == 3
+    plant = Reference.load(point / "simulated.npz")
+    weight = 26.7 * 9.81
+    assert plant.t[0] < 0.0 and np.abs(plant.qd[0]).max() < 1e-9  # at rest, before the motion
+    for foot in ("right_foot", "left_foot"):
+        assert plant.wrenches[foot][0, 2] > 0.2 * weight, foot  # both soles down at the start
+    sw = sim["contact_phases"]["switches"]["left_foot"]
+    (lift,), (land,) = sw["lift_off"], sw["touch_down"]
+    robot = load_robot("mini_biped")
+    rows = np.flatnonzero((plant.t > lift + 1e-9) & (plant.t < land - 1e-9))
+    low = min(_corner_heights(robot, plant.q[k], plant.base_pose[k], "left_foot").min() for k in rows)
+    assert phases[1]["air"]["left_foot"]["clearance_min"] == pytest.approx(low, abs=1e-6)
+    assert phases[2]["touch_down"]["left_foot"]["sole_speed"] < 0.05
+    assert "left_foot" in sim["nominal"]["supports"]  # its stance metrics, not its swing
+    assert sim["nominal"]["supports"]["left_foot"]["slip"] <= 0.01

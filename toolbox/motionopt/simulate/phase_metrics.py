@@ -11,8 +11,9 @@ Per phase of the reference's clock (settle and hold stay in the whole-run metric
 * `air`: each contact the phase has in the air: the lowest corner of its sole above the floor on
   the plant and in the reference, and the largest ground force it met;
 * `touch_down` (a contact landing at the phase's start): the plant sole's speed at the instant,
-  when the plant's foot first carried the loaded threshold (and how long after the instant), and
-  its largest normal force in the `LANDING_WINDOW` after it against the reference's.
+  when the plant's foot took the loaded threshold for good (`delay` < 0: before the instant, the
+  foot met the floor early), and its largest normal force in the `LANDING_WINDOW` after it
+  against the reference's.
 """
 
 from __future__ import annotations
@@ -98,13 +99,20 @@ def _air(contact, w, T, ref_low, rows) -> dict:
 
 def _touch_down(t, w, T, reference, c, at: float, threshold: float) -> dict:
     """The plant sole's speed at the reference's touch-down instant (central difference of its
-    positions), when it first carried `threshold` from shortly before it on, and its largest
-    normal force in the landing window, beside the reference's."""
+    positions), when the plant's foot took `threshold` for good (the start of the loaded stretch
+    that holds the instant, or the first loaded row after it), and its largest normal force in
+    the landing window, beside the reference's."""
     k = int(np.argmin(np.abs(t - at)))
     lo, hi = max(0, k - 1), min(len(t) - 1, k + 1)
     speed = float(np.linalg.norm(T[hi, :3, 3] - T[lo, :3, 3]) / max(t[hi] - t[lo], EPS))
-    after = (t >= at - LANDING_WINDOW) & (t <= at + LANDING_WINDOW)
-    loaded = np.flatnonzero(after & (w[:, 2] > threshold))
+    on = w[:, 2] > threshold
+    if on[k]:
+        first = k
+        while first > 0 and on[first - 1]:
+            first -= 1
+        loaded = np.array([first])
+    else:
+        loaded = k + np.flatnonzero(on[k:] & (t[k:] <= at + LANDING_WINDOW))
     window = (t >= at - EPS) & (t <= at + LANDING_WINDOW)
     ref_rows = (reference.t >= at - EPS) & (reference.t <= at + LANDING_WINDOW)
     ref_w = reference.wrenches.get(c)

@@ -68,11 +68,8 @@ def schedule_of(reference, export_dir: Path | None = None, label: str = "") -> S
     from ..export.contacts import phases_of
 
     csvs = sorted(Path(export_dir).glob("*.csv")) if export_dir and Path(export_dir).is_dir() else []
-    if csvs:
-        from ..export.tables import read_csv
-
-        read_csv(csvs[0])  # refuses a table whose contact columns disagree with its sidecar
-        side = csvs[0].with_name(csvs[0].name + ".json")
+    side = csvs[0].with_name(csvs[0].name + ".json") if csvs else None
+    if side is not None and side.is_file():
         try:
             given = json.loads(side.read_text(encoding="utf-8")).get("contact_phases")
         except (OSError, ValueError) as exc:
@@ -81,7 +78,11 @@ def schedule_of(reference, export_dir: Path | None = None, label: str = "") -> S
     else:
         given, source = (phases_of(reference) if reference.meta.get("contact_phases") else None), label
     if not given or len(given.get("phases") or []) < 2:
-        return None
+        return None  # one set of supports (or an export older than contact phases): as always
+    if side is not None and side.is_file():
+        from ..export.tables import read_csv
+
+        read_csv(csvs[0])  # refuses a table whose contact columns disagree with its sidecar
     return Schedule(phases=tuple(given["phases"]), switches=dict(given.get("switches") or {}),
                     source=source)
 
