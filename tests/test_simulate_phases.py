@@ -80,3 +80,17 @@ def test_the_stabilizer_holds_the_feet_the_phase_has_down(mini_biped, tmp_path):
     for t in (0.3, 0.5, 0.7):
         assert phased.supports(t) == ["right_foot"]
     assert phased.supports(0.9) == ["right_foot", "left_foot"]
+
+
+def test_the_command_prints_one_line_per_phase():
+    from motionopt.simulate.commands import phase_lines
+
+    phases = [{"name": "0: a+b", "stays_up": True, "tracking": {"max": 0.0074}, "air": {}},
+              {"name": "1: a", "stays_up": True, "tracking": {"max": 0.0066},
+               "air": {"b": {"clearance_min": -7e-5}}},
+              {"name": "2: a+b", "stays_up": False, "tracking": None, "air": {},
+               "touch_down": {"b": {"sole_speed": 0.0052, "delay": 0.016}}}]
+    assert phase_lines(phases) == ["  phase 0: a+b: stays up, tracking max 0.0074",
+                                   "  phase 1: a: stays up, tracking max 0.0066, b lowest corner -0.07 mm",
+                                   "  phase 2: a+b: FALLS, b lands at 0.0052 m/s, loaded +16 ms"]
+    assert phase_lines([]) == []  # a single-phase result prints what it always did

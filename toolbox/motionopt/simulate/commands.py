@@ -95,7 +95,27 @@ def run(args: argparse.Namespace) -> int:
     print(f"  tracking error max {nominal['tracking']['max']:.4g} ({nominal['tracking']['joint']}, "
           f"t = {nominal['tracking']['time']:.3f} s), RMS {nominal['tracking']['rms']:.3g}; "
           f"saturated {100 * nominal['saturation']['fraction_any']:.1f}% of the time")
+    for line in phase_lines(nominal.get("phases") or []):
+        print(line)
     for r in report["robustness"]:
         print(f"  {r['name']}: {r['verdict']}" + ("" if r["passed"] else f" ({'; '.join(r['failures'])})"))
     print(out / "simulate.json")
     return 0 if report["passed"] else 1
+
+
+def phase_lines(phases: list) -> list[str]:
+    """One line per contact phase (a contact sequence): stays up, tracking max, the lowest sole
+    corner of each foot in the air, each landing foot's speed and when it took load."""
+    out = []
+    for p in phases:
+        text = f"  phase {p['name']}: {'stays up' if p['stays_up'] else 'FALLS'}"
+        if p["tracking"]:
+            text += f", tracking max {p['tracking']['max']:.3g}"
+        text += "".join(f", {c} lowest corner {1e3 * a['clearance_min']:.2f} mm" for c, a in p["air"].items()
+                        if a["clearance_min"] is not None)
+        for c, d in (p.get("touch_down") or {}).items():
+            text += f", {c} lands at {d['sole_speed']:.3g} m/s"
+            if d["delay"] is not None:
+                text += f", loaded {1e3 * d['delay']:+.0f} ms"
+        out.append(text)
+    return out

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import UserError
+from .phases import describe as describe_phases
 from .summary import variant_entry
 from .targets import targets_of
 
@@ -277,7 +278,6 @@ def simulate_result(result: str | Path, settings: dict | None = None, *, out_dir
     simulated.npz into its folder (or `out_dir`); return simulate.json's content. `names`,
     `given`: how errors in `settings` name them (`check_settings`)."""
     from .params import robot_for_plant
-    from .phases import describe as describe_phases
 
     started = time.perf_counter()
     settings = settings_from(settings)
