@@ -265,6 +265,29 @@ def test_showcase_forces_are_continuous_at_200_hz(showcase):
     assert len(before) >= 4 and np.all(np.diff(before) <= 1e-9) and before[-1] < 0.01 * weight
 
 
+def test_showcase_yaw_moments_stay_within_torsional_friction(showcase):
+    """In double support the two soles' yaw moments are internal, and the mini biped's legs have
+    no hip yaw joint to feel them: without the phased contact's torsion rows they drifted to
+    +-52 kN m (on a 27 kg robot) in the exported table. With them both feet stay within
+    TORSION_ARM mu min(half-sizes) fz wherever they carry load, and the robot's torsion is what
+    the motion needs (a few N m)."""
+    from motionopt.model import load_robot
+    from motionopt.problem.terms.contacts import TORSION_ARM
+
+    point, _ = showcase
+    ref = Reference.load(point / "reference.npz")
+    robot = load_robot("mini_biped")
+    left = robot.contacts["left_foot"]
+    arm = TORSION_ARM * left.mu * min(left.sole.x_pos, left.sole.x_neg, left.sole.y_pos, left.sole.y_neg)
+    w = ref.wrenches["left_foot"]
+    loaded = w[:, 2] > 1e-3 * robot.total_mass * 9.81
+    assert loaded.sum() > 40
+    # the rows hold at the constraint and refinement points; between them 1% (the dense tolerance)
+    assert np.all(np.abs(w[loaded, 5]) <= arm * w[loaded, 2] * 1.01 + 1e-9)
+    for name, wrench in ref.wrenches.items():
+        assert np.abs(wrench[:, 5]).max() < 0.05 * robot.total_mass * 9.81, name  # N m
+
+
 def test_a_contact_that_lands_later_lands_levelled_below_where_it_starts():
     """A contact not on the ground in the first phase holds, once it lands, where the initial
     posture has it, levelled onto the ground: z = 0, flat, same x, y and heading."""

@@ -12,6 +12,14 @@ from .base import INF, Block, Terms, _name, constraint
 from .switches import closure_band, phased_stability, stance_window, switch_blocks
 
 
+# |mz| <= TORSION_ARM mu min(half-length, half-width) fz: the torsional friction of a pressure
+# spread evenly over the disc inscribed in the sole (2/3 mu fz R), below what the whole rectangle
+# or its corners give. Held by phased contacts: in double support the two soles' yaw moments are
+# internal, and on legs without a hip yaw joint nothing else bounds them (the mini kick from
+# standing exported +-52 kN m on a 27 kg robot); elsewhere the dynamics fix the moment.
+TORSION_ARM = 2.0 / 3.0
+
+
 @constraint("contact_stability")
 def _contact_stability(spec, ctx, path, terms):
     """Eq. 6 per contact: friction cone (squared form), no take-off (fz >= fz_min), CoP in the sole."""
@@ -51,7 +59,7 @@ def _contact_stability(spec, ctx, path, terms):
                       labels=("friction_cone", "no_take_off", "cop_x_pos", "cop_x_neg",
                               "cop_y_pos", "cop_y_neg"))
         if cname in ctx.setup.phased_contacts:  # in its stance only (contact phases)
-            block = phased_stability(block, ctx, cname, fz_min)
+            block = phased_stability(block, ctx, cname, fz_min, TORSION_ARM * mu * min(edges))
         terms.blocks.append(block)
 
 

@@ -47,11 +47,12 @@ def span(ctx) -> float:
     return 1.0 / (n - p)
 
 
-def phased_stability(block: Block, ctx, cname: str, fz_min: float) -> Block:
+def phased_stability(block: Block, ctx, cname: str, fz_min: float, torsion: float) -> Block:
     """`block` (eq. 6 rows of contact `cname`) for a phased contact: held inside its stance, the
     no-take-off row fz >= fz_min r(s) with r = min(1, d / h)^3, d the distance to the nearest
     switch, h one knot span: its wrench reaches zero at a switch like the cube of d (the last
-    free basis function there), so a constant fz_min could not hold up to the switch."""
+    free basis function there), so a constant fz_min could not hold up to the switch; and its
+    yaw moment within +-torsion fz (contacts.TORSION_ARM)."""
     phases = ctx.setup.phases
     lifts, lands = phases.switches(cname)
     switches = lifts + lands
@@ -64,12 +65,16 @@ def phased_stability(block: Block, ctx, cname: str, fz_min: float) -> Block:
 
     def expr(pt, pp, rows=rows):
         g = rows(pt)
-        return ca.vertcat(g[0], g[1] - fz_min * pp[0], g[2:])
+        f = pt.wrench(cname)
+        return ca.vertcat(g[0], g[1] - fz_min * pp[0], g[2:], f[5] - torsion * f[2],
+                          -f[5] - torsion * f[2])
 
-    lb = np.array(block.lb, float)
+    lb = np.append(np.array(block.lb, float), [-INF, -INF])
     lb[1] = 0.0
-    return dataclasses.replace(block, expr=expr, lb=lb, n_params=1, params=ramp,
-                               window=phases.open_stance(cname))
+    return dataclasses.replace(block, expr=expr, lb=lb, ub=np.append(block.ub, [0.0, 0.0]),
+                               limit=np.append(block.limit, [block.limit[2]] * 2),
+                               labels=tuple(block.labels) + ("torsion_pos", "torsion_neg"),
+                               n_params=1, params=ramp, window=phases.open_stance(cname))
 
 
 def switch_blocks(ctx, terms) -> None:
