@@ -104,6 +104,38 @@ def test_bad_phases_are_refused_in_one_line_naming_the_field(tmp_path, case):
     assert f": {field}: " in message and words in message, message
 
 
+def test_talos_kick_from_standing_loads_and_validates():
+    """studies/kick_from_standing.yaml (schema and robot names only, no build or solve): three
+    phases on Talos from the given half-sitting stance, its switches on knots of the spline and on
+    integration and constraint points, and no left-sole position or orientation targets (its
+    closure holds the sole in stance)."""
+    from motionopt.problem.phases import phase_bounds
+    from motionopt.study.checks import check_robot_names
+
+    study = load_study(ROOT / "studies" / "kick_from_standing.yaml")
+    check_robot_names(study)
+    (point,) = study.points
+    config = point.config
+    motion, disc = config.motion, config.discretization
+    assert config.robot == "talos"
+    assert [p.contacts for p in motion.phases] == [("right_foot", "left_foot"), ("right_foot",),
+                                                   ("right_foot", "left_foot")]
+    assert motion.always_contacts == ("right_foot",)
+    assert motion.initial_posture == "half_sitting" and not motion.free_initial
+    assert motion.final_posture == "initial" and motion.rest_start and motion.rest_end
+    assert motion.free_time
+    bounds = phase_bounds([{"duration": p.duration} for p in motion.phases])
+    assert bounds == pytest.approx((0.0, 0.25, 0.75, 1.0))
+    for s in bounds:
+        for n in (disc.coefficients - disc.degree + 1, disc.integration_points, disc.constraint_points):
+            assert s * (n - 1) == pytest.approx(round(s * (n - 1)), abs=1e-9), (s, n)
+    types = {c["type"] for c in config.resolved_dict()["constraints"]}
+    assert {"joint_limits", "speed_limits", "voltage_limits", "torque_limits", "contact_stability",
+            "body_velocity", "half_plane"} <= types
+    assert not types & {"body_position", "body_orientation"}
+    assert not config.simulate.enabled
+
+
 # ---- layout and rows ------------------------------------------------------------------------
 
 def test_wrench_coefficients_outside_the_stance_are_not_variables(problem):
