@@ -42,10 +42,10 @@ constraints:
   - {type: speed_limits}
   - {type: voltage_limits, scale: 0.99}   # 1% margin: the dense check allows 1% between points
   - {type: torque_limits}
-  # the support foot keeps >= 150 N (17% of the weight): from the default, 1 N, the fast weight shift
+  # the support foot keeps >= 100 N (11% of the weight): from the default, 1 N, the fast weight shift
   # (T at its lower bound) unloaded it to 23 N, where the CoP between the points is very sensitive
   # (post: cop_y ratio 1.36 at 200 Hz); 3% CoP margin on both soles, as the lift
-  - {type: contact_stability, name: support_stability, contacts: [right_foot], fz_min: 150.0, sole_scale: 0.97}
+  - {type: contact_stability, name: support_stability, contacts: [right_foot], fz_min: 100.0, sole_scale: 0.97}
   - {type: contact_stability, contacts: [left_foot], sole_scale: 0.97}
   - {type: body_velocity, name: kick_speed, frame: left_sole_link, direction: [1, 0, 0], at: 0.5, min: 1.0}
   - {type: half_plane, name: left_hand_clear, frame: gripper_left_base_link, relative_to: torso_2_link,
