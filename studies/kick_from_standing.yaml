@@ -65,5 +65,6 @@ post:
   rate: 200.0
 exports:
   formats: [csv, fmu2]
-simulate:
-  enabled: false          # the MuJoCo plant does not start from double support yet (issue 21)
+simulate:               # played from its first instant in double support (docs/simulate.md)
+  enabled: true
+  robustness: [ground_soft, ground_stiff, mass_plus_5, mass_minus_5, delay_2ms, friction_coulomb]

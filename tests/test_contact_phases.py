@@ -137,7 +137,10 @@ def test_talos_kick_from_standing_loads_and_validates():
     assert {"joint_limits", "speed_limits", "voltage_limits", "torque_limits", "contact_stability",
             "body_velocity", "half_plane"} <= types
     assert not types & {"body_position", "body_orientation"}
-    assert not config.simulate.enabled
+    # played from double support with the kick's robustness variants
+    assert config.simulate.enabled
+    kick = load_study(STUDY.parent / "kick.yaml").config
+    assert config.simulate.robustness == kick.simulate.robustness
 
 
 # ---- layout and rows ------------------------------------------------------------------------

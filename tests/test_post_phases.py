@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motionopt.export.contacts import contact_states
+from motionopt.motion.contacts import contact_states
 from motionopt.model import load_robot
 from motionopt.motion.reference import Reference
 from motionopt.post.limits import check_contacts

@@ -137,7 +137,7 @@ def grasp_hand(name: str) -> str:
 def column_values(reference, column: Column) -> np.ndarray:
     """(N,) values of one column."""
     if column.field == "contact":
-        from .contacts import contact_states
+        from ..motion.contacts import contact_states
 
         return contact_states(reference)[column.key]
     arr = getattr(reference, column.field)
@@ -148,7 +148,7 @@ def column_values(reference, column: Column) -> np.ndarray:
 
 def to_matrix(reference, columns: list[Column]) -> np.ndarray:
     """(N, len(columns)) table (the contact states worked out once, not per column)."""
-    from .contacts import contact_states
+    from ..motion.contacts import contact_states
 
     states = contact_states(reference) if any(c.field == "contact" for c in columns) else {}
     return np.column_stack([states[c.key] if c.field == "contact" else column_values(reference, c)

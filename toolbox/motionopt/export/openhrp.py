@@ -41,7 +41,7 @@ import numpy as np
 from ..core.atomic import write_text_atomic
 from ..core.errors import UserError
 from .columns import check_name, grasp_hand, resolve_joint_units
-from .contacts import contact_states, phases_of
+from ..motion.contacts import contact_states, phases_of
 from .tables import grid_sidecar, provenance, sample_rate, write_json
 
 OPENHRP_FORMAT = "motionopt.openhrp/1"

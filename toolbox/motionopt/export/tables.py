@@ -20,7 +20,7 @@ import numpy as np
 from ..core.atomic import write_text_atomic
 from ..core.errors import UserError
 from .columns import parse_header, resolve_joint_units, table_columns, to_matrix
-from .contacts import contact_states, phases_of
+from ..motion.contacts import contact_states, phases_of
 
 TABLE_FORMAT = "motionopt.table/1"
 CONVENTIONS = {

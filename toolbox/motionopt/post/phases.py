@@ -2,7 +2,7 @@
 figures of a contact sequence phase by phase.
 
 The phases come from `reference.meta["contact_phases"]` (`ContactPhases.describe`, written when
-the reference was sampled) through `export.contacts`, the same reading the exported table's
+the reference was sampled) through `motion.contacts`, the same reading the exported table's
 `contact:<name>` columns come from: post, the exports and the simulation agree on when a foot is
 down. A single-phase reference has none: every function here then returns None or {} and the
 checks run as they always did.
@@ -33,7 +33,7 @@ def ground_states(reference) -> dict[str, np.ndarray] | None:
     reference with contact phases; None for one set of supports."""
     if not reference.meta.get("contact_phases"):
         return None
-    from ..export.contacts import contact_states
+    from ..motion.contacts import contact_states
 
     return {c: s > 0.5 for c, s in contact_states(reference).items()}
 
@@ -44,7 +44,7 @@ def air_at(reference, times) -> list[frozenset] | None:
     given = reference.meta.get("contact_phases")
     if not given:
         return None
-    from ..export.contacts import TOLERANCE
+    from ..motion.contacts import TOLERANCE
 
     names = {c for p in given["phases"] for c in p["contacts"]}
     out = []
@@ -75,7 +75,7 @@ def retimed_phases(given: dict | None, s, t_new) -> dict | None:
 def phase_figures(reference, robot) -> dict:
     """post.json `phases`: the sequence and, per phase, its contacts' figures (module docstring);
     {} for one set of supports."""
-    from ..export.contacts import phases_of
+    from ..motion.contacts import phases_of
 
     states = ground_states(reference)
     if states is None:

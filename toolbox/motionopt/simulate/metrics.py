@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .soles import edge_margin, sole_clearance, sole_cop  # noqa: F401 (dashboard, tests)
+
 TOLERANCE_DEFAULTS = {"fall_height": 0.1, "fall_tilt": 0.5, "tracking": 0.1, "slip": 0.01,
                       "lift": 0.005, "contact_force": 0.05, "clearance": 0.005}
 
@@ -222,21 +224,6 @@ def _energy(trace, robot, t_end) -> dict:
             "total": float(np.trapezoid(p, t)) if len(t) > 1 else 0.0}
 
 
-def sole_cop(contact, wrench: np.ndarray) -> np.ndarray | None:
-    """Centre of pressure in the contact frame (x, y) of a ground-on-robot wrench, or None."""
-    f, m = wrench[:3], wrench[3:]
-    if f[2] <= 1e-9:
-        return None
-    z = contact.sole.z_surf
-    return np.array([-(m[1] + z * f[0]) / f[2], (m[0] - z * f[1]) / f[2]])
-
-
-def edge_margin(contact, cop_xy: np.ndarray) -> float:
-    s = contact.sole
-    x, y = cop_xy
-    return float(min(s.x_pos - x, x + s.x_neg, s.y_pos - y, y + s.y_neg))
-
-
 def _support(c, t, w, T, reference, contact, threshold) -> dict:
     p0, R0 = T[0, :3, 3], T[0, :3, :3]
     drift = T[:, :2, 3] - p0[:2]
@@ -262,23 +249,6 @@ def _support(c, t, w, T, reference, contact, threshold) -> dict:
     if margins:
         m, k = min(margins)
         out["cop_margin_min"], out["cop_margin_time"] = float(m), float(t[k])
-    return out
-
-
-def sole_clearance(reference, robot, contact) -> np.ndarray:
-    """Height above the ground of the lowest corner of a contact's sole along the reference, (N,)
-    (negative: the reference puts the sole through the floor)."""
-    import pinocchio as pin
-
-    model, data = robot.model, robot.new_data()
-    corners = contact.sole.corners()
-    out = np.zeros(len(reference.t))
-    fid = robot.frame_id(contact.frame)
-    for k in range(len(reference.t)):
-        q = robot.configuration(reference.q[k], reference.base_pose[k])
-        pin.framesForwardKinematics(model, data, q)
-        oMf = data.oMf[fid]
-        out[k] = float(np.min(corners @ oMf.rotation[2] + oMf.translation[2]))
     return out
 
 

@@ -7,7 +7,7 @@ Per phase of the reference's clock (settle and hold stay in the whole-run metric
 * `ground`: each contact the phase has on the ground: slip (horizontal drift of its sole frame
   from where the plant had it when its stance began), lift (rise), its smallest and largest
   normal force, and the smallest CoP distance to the sole edge while it carries more than the
-  loaded threshold (`metrics.edge_margin`);
+  loaded threshold (`soles.edge_margin`);
 * `air`: each contact the phase has in the air: the lowest corner of its sole above the floor on
   the plant and in the reference, and the largest ground force it met;
 * `touch_down` (a contact landing at the phase's start): the plant sole's speed at the instant,
@@ -26,7 +26,7 @@ from .phases import EPS, LANDING_WINDOW
 def phase_metrics(trace, reference, robot, schedule, threshold: float, fall) -> list[dict]:
     """[one entry per phase] (module docstring). threshold: the loaded normal force [N]; fall:
     metrics' fall entry or None."""
-    from .metrics import sole_clearance
+    from .soles import sole_clearance
 
     t = trace.t
     q_err = trace.reference("q") - trace.stack("q")
@@ -74,7 +74,7 @@ def _stance_start(down, k: int) -> int:
 
 
 def _ground(contact, t, w, T, rows, start: int, threshold: float) -> dict:
-    from .metrics import edge_margin, sole_cop
+    from .soles import edge_margin, sole_cop
 
     p0 = T[start, :3, 3]
     drift = np.linalg.norm(T[rows, :2, 3] - p0[:2], axis=1)

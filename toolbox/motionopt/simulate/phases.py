@@ -5,7 +5,7 @@ Where the phases come from: the exported files, never the optimizer. A run folde
 folder with a CSV table: its sidecar's `contact_phases` (phases, contacts, start and end,
 lift-off and touch-down instants), checked row by row against the table's `contact:<name>`
 columns by `export.tables.read_csv` (a table that disagrees is refused); a reference `.npz`
-alone: its meta, read by the same `export.contacts.phases_of`. A motion of one set of supports
+alone: its meta, read by the same `motion.contacts.phases_of`. A motion of one set of supports
 has one phase: `schedule_of` returns None and the stage runs exactly as it does for a
 single-phase motion.
 
@@ -26,8 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import UserError
+from ..motion.contacts import TOLERANCE
 
-EPS = 1e-9  # s: an instant this close to a phase bound is on it (export.contacts.TOLERANCE)
+EPS = TOLERANCE  # s: an instant this close to a phase bound is on it, as in the exported table
 LANDING_WINDOW = 0.05  # s after a touch-down in which its landing force is measured
 
 
@@ -65,7 +66,7 @@ class Schedule:
 
 def schedule_of(reference, export_dir: Path | None = None, label: str = "") -> Schedule | None:
     """The contact phases of a result (module docstring); None for a single set of supports."""
-    from ..export.contacts import phases_of
+    from ..motion.contacts import phases_of
 
     csvs = sorted(Path(export_dir).glob("*.csv")) if export_dir and Path(export_dir).is_dir() else []
     side = csvs[0].with_name(csvs[0].name + ".json") if csvs else None

@@ -315,23 +315,7 @@ def describe(reference, version: int, *, interpolation: str = "hermite", end: st
                  "between samples: linear (1) or cubic Hermite (2)", start=INTERPOLATION_VALUES[interpolation],
                  declared_type="Interpolation", initial="exact"),
     ]
-    signals: list[tuple[str, str, str, np.ndarray, str]] = []  # (fmi name, column, unit, values, text)
-    for fld in ("q", "qd", "qdd", "tau"):
-        arr = getattr(reference, fld)
-        for i, j in enumerate(reference.joint_names):
-            signals.append((fmi_name(fld, j), f"{fld}:{j}", joint_unit(fld, units[j]), arr[:, i],
-                            f"joint {_JOINT_TEXT[fld]} of {j}"))
-    if include_wrenches:
-        for c, arr in reference.wrenches.items():
-            for i, s in enumerate(WRENCH):
-                signals.append((fmi_name("f", c, s), f"f:{c}:{s}", "N" if i < 3 else "N.m", arr[:, i],
-                                f"{s} of the wrench on the robot at contact {c} (contact frame)"))
-        for g, arr in reference.grasp.items():
-            hand = grasp_hand(g)
-            for i, s in enumerate(WRENCH):
-                signals.append((fmi_name("grasp", hand, s), f"grasp:{hand}:{s}", "N" if i < 3 else "N.m",
-                                arr[:, i], f"{s} of the wrench the carried object applies to the hand "
-                                f"{hand} (hand frame)"))
+    signals = _signals(reference, units, include_wrenches)
     names = [s[0] for s in signals] + [v.name for v in variables]
     if len(set(names)) != len(names):
         dup = sorted({n for n in names if names.count(n) > 1})
@@ -367,3 +351,25 @@ def describe(reference, version: int, *, interpolation: str = "hermite", end: st
         description=text, token=token, variables=tuple(variables),
         start_time=float(t[0]) + time_offset, stop_time=float(t[-1]) + time_offset, step_size=step,
         table=table)
+
+
+def _signals(reference, units: dict, include_wrenches: bool) -> list[tuple[str, str, str, np.ndarray, str]]:
+    """The FMU's outputs in table-column order: (fmi name, column, unit, values, description)."""
+    signals = []
+    for fld in ("q", "qd", "qdd", "tau"):
+        arr = getattr(reference, fld)
+        for i, j in enumerate(reference.joint_names):
+            signals.append((fmi_name(fld, j), f"{fld}:{j}", joint_unit(fld, units[j]), arr[:, i],
+                            f"joint {_JOINT_TEXT[fld]} of {j}"))
+    if include_wrenches:
+        for c, arr in reference.wrenches.items():
+            for i, s in enumerate(WRENCH):
+                signals.append((fmi_name("f", c, s), f"f:{c}:{s}", "N" if i < 3 else "N.m", arr[:, i],
+                                f"{s} of the wrench on the robot at contact {c} (contact frame)"))
+        for g, arr in reference.grasp.items():
+            hand = grasp_hand(g)
+            for i, s in enumerate(WRENCH):
+                signals.append((fmi_name("grasp", hand, s), f"grasp:{hand}:{s}", "N" if i < 3 else "N.m",
+                                arr[:, i], f"{s} of the wrench the carried object applies to the hand "
+                                f"{hand} (hand frame)"))
+    return signals

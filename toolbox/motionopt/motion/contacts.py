@@ -1,4 +1,4 @@
-"""Contact states of an exported table: which contacts hold the robot at each row.
+"""Contact states of a reference and of its exported table: which contacts hold the robot at each row.
 
 A controller switching its force distribution or its stabilizer's support needs the contact
 sequence row by row, not only the wrenches (a zero wrench may be a touch-down instant or a foot
@@ -15,7 +15,11 @@ import numpy as np
 
 from ..core.errors import UserError
 
-TOLERANCE = 1e-9  # s: a row this close to a switch instant is at it
+# s: a row this close to a switch instant is at it. Rows are milliseconds apart, and a table's
+# time grid may end up to 1e-9 of its duration past the motion's end (post.resample.uniform_grid
+# keeps a whole number of periods): at 1e-9 s the Talos kick from standing, T = 1 - 1.03e-9 s,
+# had its last row (t = 1.0) in the air on both feet
+TOLERANCE = 1e-6
 
 
 def phases_of(reference) -> dict:
