@@ -78,7 +78,8 @@ PARTIAL = {
     "name": "partial", "robot": "mini_biped",
     "motion": {"duration": 0.8, "contacts": ["right_foot"], "initial_posture": "crouch"},
     "discretization": {"coefficients": 7, "integration_points": 9, "constraint_points": 5},
-    "criteria": [{"type": "energy"}, {"type": "regularization"}],
+    "criteria": [{"type": "energy"}, {"type": "regularization"},
+                 {"type": "body_speed", "frame": "left_sole", "direction": [1.0, 0.0, 0.0]}],
     "constraints": [{"type": "joint_limits"}, {"type": "contact_stability"},
                     {"type": "ground_clearance"}, {"type": "rest_contacts"}],
 }
@@ -90,7 +91,7 @@ def _fingerprint(problem) -> tuple:
     return (problem.layout.n_x, problem.free_time, problem.setup.friction, problem.setup.c_r,
             tuple(np.round(problem.final_q, 12)), blocks,
             tuple((i.name, i.weight) for i in problem.terms.integrands),
-            tuple((e.name, e.weight) for e in problem.terms.endpoints))
+            tuple((e.name, e.s, e.weight) for e in problem.terms.endpoints))
 
 
 def test_a_partial_mapping_builds_the_problem_of_its_validated_study(mini_biped):

@@ -159,7 +159,8 @@ def _rebuilt(problem, linearization_for, forced=()):
             from ..motion.rows import _fine_points
 
             new = plane_block(spec, ctx, tuple(forced) + keep,
-                              points=_fine_points(spec, _ConfigContext(problem), 1))
+                              points=_fine_points(spec, _ConfigContext(problem),
+                                                collision_option(spec, "grid_factor")))
         else:
             keep = tuple(blocks[old[0]].labels) if old else ()
             lin = linearization_for(blocks[old[0]] if old else None, ctx)

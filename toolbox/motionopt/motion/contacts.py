@@ -56,19 +56,22 @@ def _check_span(reference, phases) -> None:
                         "the contact-state columns cannot be placed", field="contact_phases")
 
 
-def contact_states(reference) -> dict[str, np.ndarray]:
-    """contact -> (N,) 1.0 on the ground, 0.0 in the air, for every wrench contact of the table."""
-    phases = phases_of(reference)["phases"]
-    t = np.asarray(reference.t, dtype=float)
-    named = {c for p in phases for c in p["contacts"]}
-    out = {}
-    for c in reference.wrenches:
-        if c not in named:
-            out[c] = np.ones(len(t))
-            continue
-        on = np.zeros(len(t), dtype=bool)
-        for p in phases:
-            if c in p["contacts"]:
-                on |= (t >= p["start"] - TOLERANCE) & (t <= p["end"] + TOLERANCE)
-        out[c] = on.astype(float)
+def down_at(phases, t):
+    """Which phases' contacts are on the ground at t (s, scalar or array): each contact a bool (or
+    bool array) over the closed intervals of the phases that name it, a switch instant on the
+    ground for both phases. The one rule the table's columns, post and simulate read."""
+    t = np.asarray(t, dtype=float)
+    out: dict = {}
+    for p in phases:
+        inside = (t >= p["start"] - TOLERANCE) & (t <= p["end"] + TOLERANCE)
+        for c in p["contacts"]:
+            out[c] = out[c] | inside if c in out else inside
     return out
+
+
+def contact_states(reference) -> dict[str, np.ndarray]:
+    """contact -> (N,) 1.0 on the ground, 0.0 in the air, for every wrench contact of the table
+    (one no phase names: 1 throughout)."""
+    down = down_at(phases_of(reference)["phases"], reference.t)
+    n = len(reference.t)
+    return {c: down[c].astype(float) if c in down else np.ones(n) for c in reference.wrenches}

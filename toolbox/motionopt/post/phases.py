@@ -44,15 +44,11 @@ def air_at(reference, times) -> list[frozenset] | None:
     given = reference.meta.get("contact_phases")
     if not given:
         return None
-    from ..motion.contacts import TOLERANCE
+    from ..motion.contacts import down_at
 
-    names = {c for p in given["phases"] for c in p["contacts"]}
-    out = []
-    for t in np.atleast_1d(np.asarray(times, float)):
-        down = {c for p in given["phases"] if p["start"] - TOLERANCE <= t <= p["end"] + TOLERANCE
-                for c in p["contacts"]}
-        out.append(frozenset(names - down))
-    return out
+    ts = np.atleast_1d(np.asarray(times, float))
+    down = down_at(given["phases"], ts)
+    return [frozenset(c for c, on in down.items() if not on[k]) for k in range(len(ts))]
 
 
 def retimed_phases(given: dict | None, s, t_new) -> dict | None:

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import UserError
-from ..motion.contacts import TOLERANCE
+from ..motion.contacts import TOLERANCE, down_at
 
 EPS = TOLERANCE  # s: an instant this close to a phase bound is on it, as in the exported table
 LANDING_WINDOW = 0.05  # s after a touch-down in which its landing force is measured
@@ -56,8 +56,8 @@ class Schedule:
         """Contacts on the ground at t: a switch instant counts as on the ground for both phases."""
         if t <= self.phases[0]["start"] or t >= self.phases[-1]["end"]:
             return list(self.phase_at(t)["contacts"])
-        return [c for c in self.contacts
-                if any(p["start"] - EPS <= t <= p["end"] + EPS and c in p["contacts"] for p in self.phases)]
+        down = down_at(self.phases, t)
+        return [c for c in self.contacts if down[c]]
 
     def down_mask(self, contact: str, t: np.ndarray) -> np.ndarray:
         """(N,) bool: `contact` on the ground at each time of t."""

@@ -11,6 +11,7 @@ import numpy as np
 
 from ...core.errors import FieldError
 from ...motion.rows import Block  # noqa: F401 (the term modules take it from here)
+from ..options import TERMS
 
 
 INF = np.inf
@@ -96,7 +97,9 @@ def _vec3(spec: dict, key: str, path: tuple) -> np.ndarray:
 
 
 def _instants(spec: dict, path: tuple) -> tuple[float, ...]:
-    at = spec.get("at", 0.0)
+    """The term's instants: `at`, or its type's default (body_speed: 0.5; the schema requires
+    `at` of the others, which a partial mapping may leave at the start)."""
+    at = spec.get("at", TERMS.get(spec.get("type"), {}).get("at", 0.0))
     values = tuple(float(a) for a in (at if isinstance(at, (list, tuple)) else [at]))
     for a in values:
         if not 0.0 <= a <= 1.0:

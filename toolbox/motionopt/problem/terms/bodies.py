@@ -52,7 +52,7 @@ def _half_plane(spec, ctx, path, terms):
             local = ca.mtimes(R.T, pt.frame_placement(fid)[1] - p)
             return ca.dot(ca.DM(n), local - ca.DM(point))
     terms.blocks.append(Block(_name(spec), "half_plane", expr, np.array([-INF]), np.array([0.0]),
-                              np.array([0.01]), separate=True, points=_fine_points(spec, ctx),
+                              np.array([0.01]), separate=True, points=_fine_points(spec, ctx, term_option(spec, "grid_factor")),
                               key=f"{rel}|{spec['frame']}|{n.tolist()}|{point.tolist()}"))
 
 

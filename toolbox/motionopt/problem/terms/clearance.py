@@ -28,7 +28,7 @@ def _self_collision(spec, ctx, path, terms):
     if term_option(spec, "rows") == "planes":
         from ...geometry.planes import plane_block
 
-        block = plane_block(spec, ctx, forced=ctx.forced_pairs, points=_fine_points(spec, ctx, 1))
+        block = plane_block(spec, ctx, forced=ctx.forced_pairs, points=_fine_points(spec, ctx, term_option(spec, "grid_factor")))
     else:
         block = collision_block(spec, ctx, path, linearization=ctx.linearization,
                                 forced=ctx.forced_pairs)
@@ -103,6 +103,6 @@ def _ground_clearance(spec, ctx, path, terms):
                                   n_params=1,
                                   params=lambda s, placed=placed: np.array(
                                       [clearance_ramp(s, placed, margin, ramp)]),
-                                  separate=True, points=_fine_points(spec, ctx),
+                                  separate=True, points=_fine_points(spec, ctx, term_option(spec, "grid_factor")),
                                   key=f"{cname}|{margin:.9g}|{ramp:.9g}",
                                   window=None if swing is None else swing[0]))
